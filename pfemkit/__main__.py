@@ -1,0 +1,7 @@
+"""``python -m pfemkit``."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())

@@ -1,0 +1,102 @@
+"""Turn the scene's boundary conditions into per-step constraints and loads.
+
+Dirichlet data are prescribed on the total displacement ``u = x - X0`` of
+the selected particles, so that the increment of a step is
+``u(t_{n+1}) - (x_n - X0)`` and no drift accumulates. Velocities prescribe
+``du = v dt`` with the mean amplitude over the step. A degree of freedom
+constrained by several boundaries takes the value of the last one; its
+reaction is reported for the first one only, so reactions sum correctly.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .fem.loads import boundary_edges, dead_traction, edges_within
+
+
+@dataclass(frozen=True)
+class _Constraint:
+    name: str
+    dofs: np.ndarray  # global displacement dofs (2*node + component)
+    nodes: np.ndarray
+    component: np.ndarray
+    kind: str  # "value" | "affine" | "velocity"
+    value: np.ndarray  # per dof: value, or the affine row's dot with X0
+    amplitude: object
+
+
+class BoundaryConditions:
+    """Constraints, dead loads and follower pressures of a scene on its particles."""
+
+    def __init__(self, scene, X0, triangles):
+        self.scene = scene
+        self.n = len(X0)
+        self.constraints = []
+        self.dead = []
+        self.pressures = []
+        edges0 = boundary_edges(triangles)
+        for b in scene.boundaries:
+            amp = b.amplitude or scene.time.amplitude
+            if b.kind in ("displacement", "velocity"):
+                for c, comp in enumerate(b.components):
+                    if comp.kind == "free":
+                        continue
+                    nodes = b.nodes
+                    if comp.kind == "affine":
+                        value = X0[nodes] @ np.asarray(comp.row)
+                    else:
+                        value = np.full(len(nodes), comp.value)
+                    kind = "velocity" if b.kind == "velocity" else comp.kind
+                    self.constraints.append(
+                        _Constraint(b.name, 2 * nodes + c, nodes, np.full(len(nodes), c), kind, value, amp)
+                    )
+            elif b.kind == "traction":
+                edges = edges_within(edges0, b.nodes)
+                self.dead.append((dead_traction(X0, edges, b.traction, self.n), amp))
+            else:
+                self.pressures.append((b.nodes, b.pressure, amp))
+        owner = {}
+        for con in self.constraints:
+            for d in con.dofs:
+                owner.setdefault(int(d), con.name)
+        self._reaction_owner = owner
+
+    @property
+    def dirichlet_names(self):
+        """Names of boundaries that prescribe motion (one reaction each)."""
+        return [b.name for b in self.scene.boundaries if b.is_dirichlet]
+
+    def prescribed(self, t0, t1, x_n, X0):
+        """``(dofs, increments)`` of the displacement unknowns over ``[t0, t1]``."""
+        values = {}
+        u_n = (x_n - X0).ravel()
+        for con in self.constraints:
+            if con.kind == "velocity":
+                inc = con.value * (t1 - t0) * 0.5 * (con.amplitude(t0) + con.amplitude(t1))
+            else:
+                inc = con.amplitude(t1) * con.value - u_n[con.dofs]
+            values.update(zip(con.dofs.tolist(), inc.tolist()))
+        dofs = np.fromiter(values.keys(), dtype=np.int64, count=len(values))
+        return dofs, np.fromiter(values.values(), dtype=float, count=len(values))
+
+    def dead_load(self, t):
+        """Dead nodal forces at time ``t``."""
+        f = np.zeros(2 * self.n)
+        for vec, amp in self.dead:
+            f += amp(t) * vec
+        return f
+
+    def follower_loads(self, t, triangles):
+        """``[(edges, pressure)]`` on the current mesh's boundary at time ``t``."""
+        if not self.pressures:
+            return []
+        edges = boundary_edges(triangles)
+        return [(edges_within(edges, nodes), p * amp(t)) for nodes, p, amp in self.pressures]
+
+    def reactions(self, residual_u):
+        """Total reaction ``(Rx, Ry)`` per Dirichlet boundary from ``f_int - f_ext``."""
+        out = {name: np.zeros(2) for name in self.dirichlet_names}
+        for dof, name in self._reaction_owner.items():
+            out[name][dof % 2] += residual_u[dof]
+        return out

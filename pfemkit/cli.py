@@ -1,0 +1,128 @@
+"""Command line: ``pfemkit run | validate``.
+
+Exit codes: 0 success, 2 invalid input (scene, options, output directory),
+3 the solver stopped (results up to the last converged step are kept).
+"""
+
+import argparse
+import logging
+import os
+import sys
+import time
+
+from . import __version__
+from .errors import PfemkitError
+
+
+def _parser():
+    p = argparse.ArgumentParser(prog="pfemkit", description="Particle Finite Element Method for metal cutting.")
+    p.add_argument("--version", action="version", version=f"pfemkit {__version__}")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    run = sub.add_parser("run", help="run a scene and write its results")
+    run.add_argument("scene", help="scene file (TOML)")
+    run.add_argument("--out", required=True, help="output directory")
+    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scene key")
+    run.add_argument("--overwrite", action="store_true", help="replace results in a non-empty output directory")
+    run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.add_argument("-v", "--verbose", action="store_true", help="log Newton iterations to stderr too")
+
+    val = sub.add_parser("validate", help="check a scene without running it")
+    val.add_argument("scene", help="scene file (TOML)")
+    val.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scene key")
+    return p
+
+
+class ProgressBar:
+    """One status line on stderr, redrawn in place on a terminal."""
+
+    def __init__(self, stream=sys.stderr, width=30):
+        self.stream, self.width = stream, width
+        self.tty = stream.isatty()
+        self.start = time.perf_counter()
+        self._last_pct = -1
+
+    def __call__(self, step, steps, t, row):
+        frac = step / steps
+        pct = int(100 * frac)
+        if not self.tty and pct < 100 and pct // 10 == self._last_pct // 10:
+            return  # in a log file, one line per 10 %
+        self._last_pct = pct
+        filled = int(self.width * frac)
+        elapsed = time.perf_counter() - self.start
+        eta = elapsed / frac - elapsed if frac > 0 else 0.0
+        line = (
+            f"[{'#' * filled}{'.' * (self.width - filled)}] {pct:3d}% step {step}/{steps} "
+            f"t={t:.4g} newton={int(row['newton_iterations'])} elapsed {elapsed:.1f}s eta {eta:.1f}s"
+        )
+        end = "\n" if (not self.tty or step == steps) else ""
+        self.stream.write(("\r" if self.tty else "") + line + end)
+        self.stream.flush()
+
+
+def _configure_logging(out, verbose):
+    root = logging.getLogger("pfemkit")
+    root.setLevel(logging.DEBUG)
+    handler = logging.FileHandler(os.path.join(out, "run.log"), mode="w", encoding="utf-8")
+    handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
+    handler.setLevel(logging.DEBUG)
+    root.addHandler(handler)
+    console = logging.StreamHandler(sys.stderr)
+    console.setLevel(logging.INFO if verbose else logging.WARNING)
+    console.setFormatter(logging.Formatter("pfemkit: %(levelname)s: %(message)s"))
+    root.addHandler(console)
+    return [handler, console]
+
+
+def _run(args):
+    from .driver import _prepare_output, simulate
+    from .scene import load_scene
+
+    scene = load_scene(args.scene, args.set)
+    out = _prepare_output(args.out, args.overwrite)
+    handlers = _configure_logging(out, args.verbose)
+    try:
+        print(
+            f"pfemkit {__version__}: scene '{scene.name}', {len(scene.domain.points)} particles, "
+            f"{len(scene.domain.triangles)} elements, {scene.time.steps} steps -> {out}",
+            file=sys.stderr,
+        )
+        result = simulate(scene, out, overwrite=True, progress=None if args.quiet else ProgressBar())
+    finally:
+        for h in handlers:
+            logging.getLogger("pfemkit").removeHandler(h)
+            h.close()
+    if not result.converged:
+        print(f"pfemkit: solver stopped: {result.message}; results up to then are in {out}", file=sys.stderr)
+        return 3
+    print(f"pfemkit: done in {result.wall_time:.1f} s; results in {out}", file=sys.stderr)
+    return 0
+
+
+def _validate(args):
+    from .scene import load_scene
+
+    scene = load_scene(args.scene, args.set)
+    print(
+        f"scene '{scene.name}' is valid: {scene.material.name} material, {scene.formulation.name} formulation, "
+        f"{len(scene.domain.points)} particles, {len(scene.domain.triangles)} elements, "
+        f"{len(scene.boundaries)} boundaries, {scene.time.steps} steps"
+    )
+    return 0
+
+
+def main(argv=None):
+    """Entry point of the ``pfemkit`` command."""
+    args = _parser().parse_args(argv)
+    try:
+        return {"run": _run, "validate": _validate}[args.command](args)
+    except PfemkitError as exc:
+        print(f"pfemkit: error: {exc}", file=sys.stderr)
+        return exc.exit_code if exc.exit_code != 1 else 2
+    except KeyboardInterrupt:
+        print("pfemkit: interrupted; results written so far are kept", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,35 @@
+"""Exceptions raised by pfemkit.
+
+Every error a user can cause derives from :class:`PfemkitError`; the command
+line turns it into one line and a non-zero exit code instead of a traceback.
+"""
+
+
+class PfemkitError(Exception):
+    """Base class of all errors pfemkit raises on purpose."""
+
+    exit_code = 1
+
+
+class SceneError(PfemkitError, ValueError):
+    """A scene is invalid. The message names the offending key path."""
+
+    exit_code = 2
+
+    def __init__(self, key, message):
+        self.key = key
+        super().__init__(f"scene key '{key}': {message}" if key else message)
+
+
+class SolverError(PfemkitError, RuntimeError):
+    """The nonlinear solve of a step failed even after every cutback."""
+
+    exit_code = 3
+
+
+class InadmissibleState(ArithmeticError):
+    """A trial state is unusable (inverted element, NaN or Inf).
+
+    Raised inside the Newton loop and handled there (line search, cutback);
+    it never reaches a user.
+    """

@@ -1,0 +1,70 @@
+"""Plain P1 displacement formulation (the paper's 3-node triangle).
+
+Updated Lagrangian on the configuration at the start of the step: with the
+relative deformation gradient ``f = I + grad du`` the internal force is
+``int_{Omega_n} P : grad v`` where ``P = det(f) sigma f^{-T}`` and the Cauchy
+stress is ``sigma = (s + Je U'(Je) 1)/Je``. P1 with one point per element
+locks under isochoric flow; see :mod:`pfemkit.fem.mixed_up`.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from skfem import asm
+
+from ..materials.neo_hookean import volumetric_pressure
+from .evaluation import Evaluation, checked_jacobian, head_state
+from .forms import internal_force, material_tangent
+from .kinematics import embed_plane_strain, inv_transpose2, to_field
+from .tangent import perturbed, split
+
+
+@dataclass(frozen=True)
+class DisplacementFormulation:
+    """Factory of per-step systems for the plain P1 formulation."""
+
+    name = "displacement"
+    has_pressure = False
+
+    def system(self, bases, material, state):
+        """The nonlinear system of one step on ``bases`` from element ``state``."""
+        return DisplacementSystem(bases, material, state)
+
+
+class DisplacementSystem:
+    """Residual and tangent of one step; unknowns are the nodal increments ``du``."""
+
+    def __init__(self, bases, material, state):
+        self.bases, self.material, self.state = bases, material, state
+        self.n_u = bases.vector.N
+        self.n_dofs = self.n_u
+
+    def initial_guess(self, pressure):
+        """Zero increment (the formulation has no pressure unknown)."""
+        return np.zeros(self.n_dofs)
+
+    def _piola(self, f2, state):
+        s, new = self.material.update(embed_plane_strain(f2), state)
+        sigma = s / new.Je[:, None, None] + (volumetric_pressure(new.Je, self.material.bulk_modulus))[:, None, None] * np.eye(3)
+        j = f2[:, 0, 0] * f2[:, 1, 1] - f2[:, 0, 1] * f2[:, 1, 0]
+        P = j[:, None, None] * sigma[:, :2, :2] @ inv_transpose2(f2)
+        return P, sigma, new
+
+    def evaluate(self, z, tangent=True):
+        """Internal force (and tangent) at the trial increment ``z``."""
+        f2 = self.bases.deformation_gradient(z)
+        j = checked_jacobian(f2)
+        m = f2.shape[0]
+        if tangent:
+            Pc, sigma, new = self._piola(perturbed(f2), self.state.repeat(4))
+            P, A = split(Pc, m)
+            K = asm(material_tangent, self.bases.vector, A=to_field(A))
+        else:
+            P, sigma, new = self._piola(f2, self.state)
+            K = None
+        if not np.all(np.isfinite(P)):
+            from ..errors import InadmissibleState
+
+            raise InadmissibleState("non-finite stress")
+        force = asm(internal_force, self.bases.vector, P=to_field(P))
+        return Evaluation(force, K, sigma[:m].real, head_state(new, m), j)

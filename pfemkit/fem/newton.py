@@ -1,0 +1,108 @@
+"""Newton-Raphson with the consistent tangent, backtracking line search and logging.
+
+Convergence requires both
+
+* ``|R_free| <= residual_tolerance * max(F_ref, F_floor)``, with ``F_ref`` the
+  norm of the internal force over all displacement unknowns (so it measures
+  applied loads and reactions alike) and ``F_floor = 1e-5 max(kappa, mu) L``
+  (``L`` the domain size): round-off in the stresses of a nearly
+  incompressible solid is about ``1e-16 kappa`` per element, which puts a
+  floor of about ``1e-16 kappa L`` under any residual; and
+* ``|du|_inf <= increment_tolerance * L`` for the last correction (not
+  checked when the first residual already meets its tolerance).
+"""
+
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse.linalg as spla
+
+from ..errors import InadmissibleState
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class NewtonResult:
+    """Outcome of one nonlinear solve."""
+
+    z: np.ndarray
+    evaluation: object
+    converged: bool
+    iterations: int
+    residuals: list = field(default_factory=list)
+    reason: str = ""
+
+
+def _norm(problem, ev, z):
+    r = problem.residual(ev, z)
+    return r, float(np.linalg.norm(r[problem.free]))
+
+
+def solve(problem, z0, options):
+    """Solve ``problem`` from ``z0`` (prescribed values already set in ``z0``).
+
+    ``problem`` provides ``evaluate(z, tangent)``, ``residual(ev, z)``,
+    ``jacobian(ev, z)``, ``free`` (indices), ``reference(ev)``, ``n_u`` and
+    ``length``.
+    """
+    z = z0.copy()
+    history = []
+    try:
+        ev = problem.evaluate(z, tangent=True)
+    except InadmissibleState as exc:
+        return NewtonResult(z, None, False, 0, history, f"initial state inadmissible: {exc}")
+    R, rnorm = _norm(problem, ev, z)
+    last_du = np.inf
+    for it in range(options.max_iterations + 1):
+        tol = options.residual_tolerance * problem.reference(ev)
+        history.append(rnorm)
+        log.debug("newton it %d |R| = %.3e (tol %.3e) |du| = %.3e", it, rnorm, tol, last_du)
+        if not np.isfinite(rnorm):
+            return NewtonResult(z, ev, False, it, history, "residual is NaN or Inf")
+        if rnorm <= tol and (it == 0 or last_du <= options.increment_tolerance * problem.length):
+            return NewtonResult(z, ev, True, it, history)
+        if it == options.max_iterations:
+            break
+        free = problem.free
+        K = problem.jacobian(ev, z)[free][:, free]
+        dz = np.zeros_like(z)
+        try:
+            dz[free] = spla.spsolve(K.tocsc(), -R[free])
+        except RuntimeError as exc:  # singular factorisation
+            return NewtonResult(z, ev, False, it, history, f"linear solve failed: {exc}")
+        if not np.all(np.isfinite(dz)):
+            return NewtonResult(z, ev, False, it, history, "singular tangent (NaN correction)")
+        z, ev, R, rnorm, step = _line_search(problem, z, dz, rnorm, options)
+        if ev is None:
+            return NewtonResult(z, None, False, it + 1, history, "no admissible step along the Newton direction")
+        last_du = step * float(np.max(np.abs(dz[: problem.n_u]), initial=0.0))
+    return NewtonResult(
+        z, ev, False, options.max_iterations, history, f"no convergence in {options.max_iterations} iterations"
+    )
+
+
+def _line_search(problem, z, dz, rnorm, options):
+    """Take the full Newton step, halving it only while the trial is inadmissible.
+
+    The residual norm is not used as a merit function: for nearly
+    incompressible solids a good Newton step can raise ``|R|`` by orders of
+    magnitude (the ``kappa det(grad du)`` term) before quadratic convergence
+    sets in, and a monotone backtracking would crawl. Genuine divergence is
+    caught by the iteration limit and handled by cutting the step.
+    """
+    steps = [1.0] + ([0.5**k for k in range(1, 11)] if options.line_search else [])
+    for s in steps:
+        trial = z + s * dz
+        try:
+            ev = problem.evaluate(trial, tangent=True)
+        except InadmissibleState as exc:
+            log.debug("line search s=%.3g inadmissible: %s", s, exc)
+            continue
+        R, rn = _norm(problem, ev, trial)
+        if np.isfinite(rn):
+            if s < 1.0:
+                log.debug("line search accepted s=%.3g", s)
+            return trial, ev, R, rn, s
+    return z, None, None, np.inf, 0.0

@@ -1,0 +1,73 @@
+"""One step's nonlinear problem: formulation system + constraints + external loads."""
+
+import numpy as np
+import scipy.sparse as sp
+
+
+class StepProblem:
+    """``R(z) = f_int(z) - f_ext(z)`` with prescribed displacement increments.
+
+    ``dead`` is the vector of dead nodal forces at the end of the step;
+    ``pressures`` a list of ``(edges, magnitude)`` follower loads acting on
+    the deformed configuration ``x_n + du``.
+    """
+
+    def __init__(self, system, x_n, fixed_dofs, fixed_values, dead, pressures, length, force_floor):
+        self.system = system
+        self.x_n = x_n
+        self.n_u = system.n_u
+        self.length = length
+        self.force_floor = force_floor
+        self.fixed = np.asarray(fixed_dofs, dtype=np.int64)
+        self.fixed_values = np.asarray(fixed_values, dtype=float)
+        mask = np.ones(system.n_dofs, dtype=bool)
+        mask[self.fixed] = False
+        self.free = np.flatnonzero(mask)
+        self.dead = dead
+        self.pressures = pressures
+        self._loads = None
+
+    def start(self, guess):
+        """Initial iterate: ``guess`` with the prescribed increments imposed."""
+        z = guess.copy()
+        z[self.fixed] = self.fixed_values
+        return z
+
+    def _external(self, z):
+        from .loads import follower_pressure
+
+        n = self.x_n.shape[0]
+        f = np.zeros(self.system.n_dofs)
+        f[: self.n_u] = self.dead
+        triplets = []
+        if self.pressures:
+            x = self.x_n + z[: self.n_u].reshape(-1, 2)
+            for edges, magnitude in self.pressures:
+                fp, t = follower_pressure(x, edges, magnitude, n)
+                f[: self.n_u] += fp
+                triplets.append(t)
+        return f, triplets
+
+    def evaluate(self, z, tangent=True):
+        """Formulation evaluation at ``z`` (external loads are added in :meth:`residual`)."""
+        return self.system.evaluate(z, tangent=tangent)
+
+    def residual(self, ev, z):
+        """``f_int - f_ext`` at ``z``."""
+        f_ext, _ = self._external(z)
+        return ev.force - f_ext
+
+    def jacobian(self, ev, z):
+        """Tangent of the residual, including the follower-load stiffness."""
+        _, triplets = self._external(z)
+        K = ev.tangent
+        if triplets:
+            r = np.concatenate([t[0] for t in triplets])
+            c = np.concatenate([t[1] for t in triplets])
+            v = np.concatenate([t[2] for t in triplets])
+            K = K - sp.coo_matrix((v, (r, c)), shape=K.shape).tocsr()
+        return K
+
+    def reference(self, ev):
+        """Force scale for the residual tolerance."""
+        return max(float(np.linalg.norm(ev.force[: self.n_u])), float(np.linalg.norm(self.dead)), self.force_floor)

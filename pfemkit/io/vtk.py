@@ -1,0 +1,60 @@
+"""VTK output: one ``.vtu`` per output step (meshio) and a ``.pvd`` collection.
+
+ParaView and pyvista open the ``.pvd`` as a time series; the mesh may change
+from one file to the next. Both the ``.vtu`` files and the ``.pvd`` index are
+written atomically, so the series on disk is valid after every step.
+"""
+
+import os
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+from .atomic import temporary_beside, write_text
+
+
+class PVDWriter:
+    """Context manager writing the time series ``<directory>/<name>.pvd``."""
+
+    def __init__(self, directory, name):
+        self.directory = directory
+        self.name = name
+        self.path = os.path.join(directory, f"{name}.pvd")
+        self.entries = []
+
+    def __enter__(self):
+        return self
+
+    def write(self, step, time, points, triangles, point_data, cell_data):
+        """Write the mesh of ``step`` at ``time`` and add it to the collection."""
+        import meshio
+
+        filename = f"{self.name}_{step:06d}.vtu"
+        pts3 = np.column_stack([points, np.zeros(len(points))])
+        mesh = meshio.Mesh(
+            pts3,
+            [("triangle", np.asarray(triangles, dtype=np.int64))],
+            point_data={k: np.asarray(v, dtype=float) for k, v in point_data.items()},
+            cell_data={k: [np.asarray(v, dtype=float)] for k, v in cell_data.items()},
+        )
+        target = os.path.join(self.directory, filename)
+        tmp = temporary_beside(target)
+        try:
+            meshio.write(tmp, mesh, file_format="vtu")
+            os.replace(tmp, target)
+        finally:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+        self.entries.append((float(time), filename))
+        self._write_index()
+        return target
+
+    def _write_index(self):
+        lines = ['<?xml version="1.0"?>', '<VTKFile type="Collection" version="0.1">', "  <Collection>"]
+        for t, f in self.entries:
+            lines.append(f'    <DataSet timestep="{t!r}" group="" part="0" file={quoteattr(f)}/>')
+        lines += ["  </Collection>", "</VTKFile>", ""]
+        write_text(self.path, "\n".join(lines))
+
+    def __exit__(self, *exc):
+        return False

@@ -1,0 +1,120 @@
+"""Finite-strain J2 flow theory with isotropic hardening (seed paper, section 3).
+
+Simo's formulation (Simo & Hughes, *Computational Inelasticity*, Box 9.1),
+multiplicative split ``F = Fe Fp``, isochoric plastic flow, stored energy of
+:mod:`pfemkit.materials.neo_hookean`. One step with relative deformation
+gradient ``f``:
+
+1. elastic predictor: ``bbar_tr = fbar bbar_n fbar^T``, ``Je = det(f) Je_n``;
+2. trial deviator ``s_tr = mu dev(bbar_tr)``, ``mubar = mu tr(bbar_tr)/3``;
+3. yield check ``f_tr = |s_tr| - sqrt(2/3) sigma_y(alpha_n)`` (paper eq. 7);
+4. radial return: find ``dgamma >= 0`` with
+   ``|s_tr| - 2 mubar dgamma = sqrt(2/3) sigma_y(alpha_n + sqrt(2/3) dgamma)``,
+   then ``s = s_tr - 2 mubar dgamma n``, ``alpha = alpha_n + sqrt(2/3) dgamma``
+   (eq. 9), ``bbar_e = s/mu + tr(bbar_tr)/3 1`` (eq. 8 integrated).
+
+Hardening: ``sigma_y(a) = sigma_Y + (sigma_inf - sigma_Y)(1 - exp(-delta a)) + K a``.
+Without ``saturation_stress`` it is the paper's linear law and the return has
+a closed form; otherwise a scalar Newton iteration per point (vectorised).
+
+The consistent tangent is the exact derivative of this algorithm; pfemkit
+obtains it by complex-step differentiation, so every operation here is
+analytic and the elastic/plastic branch is chosen on real parts only.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .neo_hookean import deviator, elastic_predictor
+from .state import MaterialState
+
+SQRT23 = np.sqrt(2.0 / 3.0)
+
+
+@dataclass(frozen=True)
+class J2Plasticity:
+    """Elastoplastic solid with von Mises yield and isotropic hardening."""
+
+    bulk_modulus: float
+    shear_modulus: float
+    yield_stress: float
+    hardening_modulus: float = 0.0
+    saturation_stress: float | None = None
+    saturation_exponent: float = 0.0
+
+    name = "j2"
+
+    def __post_init__(self):
+        if not (self.bulk_modulus > 0 and self.shear_modulus > 0 and self.yield_stress > 0):
+            raise ValueError("moduli and yield stress must be positive")
+        if self.hardening_modulus < 0:
+            raise ValueError("hardening modulus must be >= 0")
+
+    @property
+    def saturates(self):
+        """Whether the exponential saturation term is active."""
+        return self.saturation_stress is not None and self.saturation_exponent > 0
+
+    def flow_stress(self, alpha):
+        """Current uniaxial yield stress ``sigma_y(alpha)``."""
+        sy = self.yield_stress + self.hardening_modulus * alpha
+        if self.saturates:
+            sy = sy + (self.saturation_stress - self.yield_stress) * (
+                1.0 - np.exp(-self.saturation_exponent * alpha)
+            )
+        return sy
+
+    def flow_stress_slope(self, alpha):
+        """``d sigma_y / d alpha``."""
+        slope = self.hardening_modulus + 0.0 * alpha
+        if self.saturates:
+            slope = slope + (self.saturation_stress - self.yield_stress) * self.saturation_exponent * np.exp(
+                -self.saturation_exponent * alpha
+            )
+        return slope
+
+    def update(self, f, state):
+        """Return ``(s, new_state)``: deviatoric Kirchhoff stress and internal variables."""
+        mu = self.shear_modulus
+        bbar_tr, Je = elastic_predictor(f, state)
+        s_tr = mu * deviator(bbar_tr)
+        trace_third = np.trace(bbar_tr, axis1=1, axis2=2) / 3.0
+        mubar = mu * trace_third
+        # sqrt of the sum of squares, not abs(): stays analytic for complex steps
+        norm_tr = np.sqrt(np.einsum("nij,nij->n", s_tr, s_tr))
+        f_tr = norm_tr - SQRT23 * self.flow_stress(state.alpha)
+        plastic = f_tr.real > 1e-12 * self.yield_stress
+        if not np.any(plastic):
+            return s_tr, MaterialState(bbar_tr, Je, state.alpha)
+
+        dgamma = self._return_map(f_tr[plastic], mubar[plastic], state.alpha[plastic])
+        n = s_tr[plastic] / norm_tr[plastic][:, None, None]
+        s = s_tr.copy()
+        s[plastic] = s_tr[plastic] - (2.0 * mubar[plastic] * dgamma)[:, None, None] * n
+        alpha = state.alpha.astype(np.result_type(state.alpha, dgamma)).copy()
+        alpha[plastic] = state.alpha[plastic] + SQRT23 * dgamma
+        bbar = bbar_tr.copy()
+        bbar[plastic] = s[plastic] / mu + trace_third[plastic][:, None, None] * np.eye(3)
+        return s, MaterialState(bbar, Je, alpha)
+
+    def _return_map(self, f_tr, mubar, alpha_n):
+        """Plastic multiplier ``dgamma`` at the plastic points."""
+        K = self.hardening_modulus
+        dgamma = f_tr / (2.0 * mubar * (1.0 + K / (3.0 * mubar)))
+        if not self.saturates:
+            return dgamma
+        sy_n = self.flow_stress(alpha_n)
+        for _ in range(50):
+            alpha = alpha_n + SQRT23 * dgamma
+            g = f_tr - 2.0 * mubar * dgamma - SQRT23 * (self.flow_stress(alpha) - sy_n)
+            dg = 2.0 * mubar + (2.0 / 3.0) * self.flow_stress_slope(alpha)
+            step = g / dg
+            dgamma = dgamma + step
+            if np.max(np.abs(step.real)) <= 1e-15 * max(1.0, np.max(np.abs(dgamma.real))):
+                # one more pass converges the derivative carried in the imaginary part
+                alpha = alpha_n + SQRT23 * dgamma
+                g = f_tr - 2.0 * mubar * dgamma - SQRT23 * (self.flow_stress(alpha) - sy_n)
+                dg = 2.0 * mubar + (2.0 / 3.0) * self.flow_stress_slope(alpha)
+                return dgamma + g / dg
+        raise FloatingPointError("J2 return map did not converge")

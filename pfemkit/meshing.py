@@ -1,0 +1,90 @@
+"""Initial particle clouds and meshes for the scene's domain.
+
+Every function returns ``(points (N, 2), triangles (M, 3))`` with the
+triangles counter-clockwise. The points are the particles; the triangles are
+the first mesh (PFEM rebuilds it from the particles at every step).
+"""
+
+import logging
+
+import numpy as np
+
+from .geometry import signed_area, subdivide_polygon
+
+log = logging.getLogger(__name__)
+
+
+def orient_ccw(points, triangles):
+    """Return ``triangles`` with every element counter-clockwise."""
+    p = points[triangles]
+    area2 = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 2, 0] - p[:, 0, 0]) * (
+        p[:, 1, 1] - p[:, 0, 1]
+    )
+    t = triangles.copy()
+    flip = area2 < 0
+    t[flip, 1], t[flip, 2] = triangles[flip, 2], triangles[flip, 1]
+    return t
+
+
+def polygon_mesh(vertices, spacing, min_angle=30.0):
+    """Quality Delaunay mesh of a simple polygon with target edge length ``spacing``.
+
+    The boundary is first split into segments no longer than ``spacing``; the
+    area bound is that of an equilateral triangle of side ``spacing``.
+    """
+    import triangle
+
+    v = np.asarray(vertices, dtype=float)
+    if signed_area(v) < 0:
+        v = v[::-1]
+    boundary = subdivide_polygon(v, spacing)
+    n = len(boundary)
+    segments = np.column_stack([np.arange(n), (np.arange(n) + 1) % n])
+    max_area = np.sqrt(3.0) / 4.0 * spacing**2
+    out = triangle.triangulate(
+        {"vertices": boundary, "segments": segments}, f"pq{min_angle:g}a{max_area:.17g}Q"
+    )
+    points, tris = out["vertices"], out["triangles"].astype(np.int64)
+    log.info("meshed polygon: %d particles, %d elements", len(points), len(tris))
+    return points, orient_ccw(points, tris)
+
+
+def structured_mesh(corners, nx, ny):
+    """Bilinear map of an ``nx`` by ``ny`` grid onto a quadrilateral, each cell split in two.
+
+    ``corners`` are the quadrilateral's vertices counter-clockwise, starting at
+    the one mapped from the grid origin. Every cell is split along the same
+    diagonal, the pattern of the published Cook's membrane results
+    (alternating diagonals form "union-jack" patches on which plain P1 locks
+    much less, which would hide the locking the benchmark is meant to show).
+    """
+    c = np.asarray(corners, dtype=float)
+    if signed_area(c) < 0:
+        c = c[[0, 3, 2, 1]]
+    s, t = np.meshgrid(np.linspace(0, 1, nx + 1), np.linspace(0, 1, ny + 1), indexing="ij")
+    s, t = s.ravel(), t.ravel()
+    w = np.column_stack([(1 - s) * (1 - t), s * (1 - t), s * t, (1 - s) * t])
+    points = w @ c
+    node = np.arange((nx + 1) * (ny + 1)).reshape(nx + 1, ny + 1)
+    tris = []
+    for i in range(nx):
+        for j in range(ny):
+            a, b, cc, d = node[i, j], node[i + 1, j], node[i + 1, j + 1], node[i, j + 1]
+            tris += [(a, b, cc), (a, cc, d)]
+    tris = np.array(tris, dtype=np.int64)
+    return points, orient_ccw(points, tris)
+
+
+def file_mesh(path):
+    """Triangles of any mesh file meshio reads; unused points are dropped."""
+    import meshio
+
+    mesh = meshio.read(path)
+    blocks = [cb.data for cb in mesh.cells if cb.type == "triangle"]
+    if not blocks:
+        raise ValueError(f"{path} has no triangle cells")
+    tris = np.concatenate(blocks).astype(np.int64)
+    used, inverse = np.unique(tris, return_inverse=True)
+    points = np.asarray(mesh.points, dtype=float)[used, :2]
+    tris = inverse.reshape(tris.shape)
+    return points, orient_ccw(points, tris)

@@ -1,0 +1,56 @@
+"""The particle cloud: the only carrier of state between steps.
+
+Each particle has a stable id, its initial position ``X0`` (for
+displacements and affine boundary data), its current position ``x``,
+velocity ``v``, the material state columns (see
+:class:`pfemkit.materials.state.MaterialState`) and the last nodal pressure
+(only a starting guess for the next solve of a mixed formulation).
+"""
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from .materials.state import MaterialState
+
+
+@dataclass(frozen=True)
+class Particles:
+    """Immutable particle cloud; updates return new clouds."""
+
+    ids: np.ndarray
+    X0: np.ndarray
+    x: np.ndarray
+    v: np.ndarray
+    state: np.ndarray
+    pressure: np.ndarray
+
+    @classmethod
+    def at_rest(cls, points):
+        """Undeformed particles at ``points`` ``(N, 2)``."""
+        n = len(points)
+        return cls(
+            ids=np.arange(n),
+            X0=points.copy(),
+            x=points.copy(),
+            v=np.zeros_like(points),
+            state=MaterialState.virgin(n).to_columns(),
+            pressure=np.zeros(n),
+        )
+
+    def __len__(self):
+        return self.x.shape[0]
+
+    @property
+    def displacement(self):
+        """``x - X0``."""
+        return self.x - self.X0
+
+    @property
+    def alpha(self):
+        """Equivalent plastic strain per particle."""
+        return self.state[:, 5]
+
+    def updated(self, **changes):
+        """A new cloud with some fields replaced."""
+        return replace(self, **changes)

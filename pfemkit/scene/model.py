@@ -1,0 +1,151 @@
+"""The validated scene: immutable objects built by :func:`pfemkit.scene.load_scene`."""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..geometry import distance_to_segment
+
+
+@dataclass(frozen=True)
+class Amplitude:
+    """Piecewise-linear load factor ``a(t)``; the default ramps from 0 at t=0 to 1 at t_end."""
+
+    times: tuple
+    values: tuple
+
+    def __call__(self, t):
+        return float(np.interp(t, self.times, self.values))
+
+
+@dataclass(frozen=True)
+class Selector:
+    """Which particles a boundary condition acts on, judged on the initial positions."""
+
+    kind: str  # "x" | "y" | "box" | "circle" | "segment"
+    params: tuple
+    tolerance: float
+
+    def mask(self, points):
+        """Boolean mask over ``points`` ``(n, 2)``."""
+        x, y, tol = points[:, 0], points[:, 1], self.tolerance
+        p = self.params
+        if self.kind == "x":
+            return np.abs(x - p[0]) <= tol
+        if self.kind == "y":
+            return np.abs(y - p[0]) <= tol
+        if self.kind == "box":
+            x0, y0, x1, y1 = p
+            return (x >= x0 - tol) & (x <= x1 + tol) & (y >= y0 - tol) & (y <= y1 + tol)
+        if self.kind == "circle":
+            cx, cy, r = p
+            return np.hypot(x - cx, y - cy) <= r + tol
+        if self.kind == "segment":
+            return distance_to_segment(points, p[0], p[1]) <= tol
+        raise AssertionError(self.kind)
+
+
+@dataclass(frozen=True)
+class Component:
+    """One prescribed component: a number, ``free``, or an affine map row ``u_i = A_i . X``."""
+
+    kind: str  # "value" | "free" | "affine"
+    value: float = 0.0
+    row: tuple = (0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class Boundary:
+    """A named boundary condition on the particles picked by ``selector``.
+
+    ``kind`` is ``displacement`` or ``velocity`` (Dirichlet, per component),
+    ``traction`` (dead force per unit length on the initial boundary) or
+    ``pressure`` (follower normal pressure on the current boundary).
+    """
+
+    name: str
+    selector: Selector
+    kind: str
+    components: tuple = ()
+    traction: tuple = (0.0, 0.0)
+    pressure: float = 0.0
+    amplitude: Amplitude | None = None
+    nodes: np.ndarray = field(default=None, compare=False, repr=False)
+
+    @property
+    def is_dirichlet(self):
+        """Whether the condition prescribes motion (and so has a reaction)."""
+        return self.kind in ("displacement", "velocity")
+
+
+@dataclass(frozen=True)
+class Probe:
+    """A tracked material point; pfemkit follows the particle nearest to ``point``."""
+
+    name: str
+    point: tuple
+    particle: int
+
+
+@dataclass(frozen=True)
+class Domain:
+    """The initial particle cloud and mesh, plus what produced them."""
+
+    points: np.ndarray
+    triangles: np.ndarray
+    spacing: float
+    source: str
+
+    @property
+    def size(self):
+        """Diagonal of the bounding box (the length scale of tolerances)."""
+        return float(np.linalg.norm(self.points.max(axis=0) - self.points.min(axis=0)))
+
+
+@dataclass(frozen=True)
+class TimeSpec:
+    """Step count, end time and global load amplitude."""
+
+    steps: int
+    t_end: float
+    amplitude: Amplitude
+
+    @property
+    def dt(self):
+        """Nominal step size."""
+        return self.t_end / self.steps
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """Newton-Raphson controls (see docs/formulation.md, "Newton")."""
+
+    max_iterations: int = 25
+    residual_tolerance: float = 1e-9
+    increment_tolerance: float = 1e-10
+    line_search: bool = True
+    max_cutbacks: int = 6
+
+
+@dataclass(frozen=True)
+class OutputSpec:
+    """What to write and how often."""
+
+    every: int = 1
+    vtk: bool = True
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A fully validated simulation set-up."""
+
+    name: str
+    material: object
+    formulation: object
+    domain: Domain
+    boundaries: tuple
+    probes: tuple
+    time: TimeSpec
+    output: OutputSpec
+    solver: SolverOptions
+    source: dict = field(compare=False, repr=False)

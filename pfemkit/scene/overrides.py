@@ -1,0 +1,66 @@
+"""``--set KEY=VALUE`` overrides applied to a raw scene dict before validation."""
+
+import copy
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python < 3.11
+    import tomli as tomllib
+
+from ..errors import SceneError
+
+
+def parse_value(text):
+    """Parse ``text`` as a TOML value; a bare word that is not TOML is a string."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def apply_overrides(data, assignments):
+    """Return a copy of ``data`` with each ``"a.b.c=value"`` applied.
+
+    Array-of-table entries are addressed by index or by their ``name``:
+    ``boundary.1.traction`` or ``boundary.load.traction``.
+    """
+    data = copy.deepcopy(data)
+    for assignment in assignments:
+        key, sep, text = assignment.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise SceneError("--set", f"expected KEY=VALUE, got {assignment!r}")
+        parts = key.split(".")
+        node = data
+        for depth, part in enumerate(parts[:-1]):
+            where = ".".join(parts[: depth + 1])
+            if isinstance(node, list):
+                node = _list_item(node, part, where)
+            else:
+                node = node.setdefault(part, {})
+            if not isinstance(node, (dict, list)):
+                raise SceneError(where, f"is a value, cannot set {key!r} inside it")
+        last = parts[-1]
+        value = parse_value(text.strip())
+        if isinstance(node, list):
+            index = _list_index(node, last, key)
+            node[index] = value
+        else:
+            node[last] = value
+    return data
+
+
+def _list_index(items, part, where):
+    if part.isdigit():
+        index = int(part)
+        if index >= len(items):
+            raise SceneError(where, f"index {index} out of range (there are {len(items)})")
+        return index
+    for i, item in enumerate(items):
+        if isinstance(item, dict) and item.get("name") == part:
+            return i
+    raise SceneError(where, f"no entry named {part!r}")
+
+
+def _list_item(items, part, where):
+    return items[_list_index(items, part, where)]
