@@ -81,7 +81,9 @@ class Simulation:
         tri = self.triangles
         bases = Bases.build(particles.x, tri)
         element_cols = to_elements(tri, particles.state)
-        system = self.formulation.system(bases, self.material, MaterialState.from_columns(element_cols))
+        system = self.formulation.system(
+            bases, self.material, MaterialState.from_columns(element_cols), nodal_Je=particles.state[:, 4]
+        )
         dofs, values = self.bc.prescribed(t0, t1, particles.x, particles.X0)
         problem = StepProblem(
             system,
@@ -93,7 +95,7 @@ class Simulation:
             self.length,
             self.force_floor,
         )
-        result = newton.solve(problem, problem.start(system.initial_guess(particles.pressure)), self.scene.solver)
+        result = newton.solve(problem, newton.predict(problem, system.initial_guess(particles.pressure)), self.scene.solver)
         log.info(
             "t=%.6g..%.6g newton %s in %d iterations, |R|: %s",
             t0,
@@ -110,7 +112,11 @@ class Simulation:
         areas = bases.areas * ev.j
         increments = ev.state.to_columns() - element_cols
         state1 = particles.state + increments_to_particles(tri, areas, increments, len(particles))
-        if self.formulation.has_pressure:
+        if ev.nodal_Je is not None:
+            state1[:, 4] = ev.nodal_Je  # volume measured on the particles themselves: no transfer
+        if ev.nodal_pressure is not None:
+            pressure1 = ev.nodal_pressure.copy()
+        elif self.formulation.has_pressure:
             pressure1 = z[n_u:].copy()
         else:
             mean = np.trace(ev.stress, axis1=1, axis2=2)[:, None] / 3.0

@@ -7,6 +7,7 @@ A registry (a plain dict) maps ``formulation.kind`` to a factory
 
 from .displacement import DisplacementFormulation
 from .mixed_up import MixedUPFormulation
+from .nodal_pressure import NodalPressureFormulation
 
 DEFAULT_FORMULATION = "mixed-up"
 _FORMULATIONS = {}
@@ -30,6 +31,7 @@ def formulation_names():
 
 
 register_formulation("displacement", lambda reader, material: DisplacementFormulation())
+register_formulation("nodal-pressure", lambda reader, material: NodalPressureFormulation())
 register_formulation(
     "mixed-up",
     lambda reader, material: MixedUPFormulation(reader.number("stabilization", gt=0.0, default=1.0)),
@@ -39,6 +41,7 @@ __all__ = [
     "DEFAULT_FORMULATION",
     "DisplacementFormulation",
     "MixedUPFormulation",
+    "NodalPressureFormulation",
     "formulation_factory",
     "formulation_names",
     "register_formulation",

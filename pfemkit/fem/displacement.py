@@ -26,7 +26,9 @@ class DisplacementFormulation:
     name = "displacement"
     has_pressure = False
 
-    def system(self, bases, material, state):
+    nodal_volume = False
+
+    def system(self, bases, material, state, nodal_Je=None):
         """The nonlinear system of one step on ``bases`` from element ``state``."""
         return DisplacementSystem(bases, material, state)
 

@@ -16,6 +16,8 @@ class Evaluation:
     ``force`` covers every unknown (displacement first, then any pressure);
     ``stress`` is the Cauchy stress ``(M, 3, 3)``; ``state`` the updated
     internal variables; ``j`` the volume ratio of the step per element.
+    Formulations that measure volume on the particles (nodal pressure) also
+    return the particles' new ``Je`` and pressure.
     """
 
     force: np.ndarray
@@ -23,6 +25,8 @@ class Evaluation:
     stress: np.ndarray
     state: MaterialState
     j: np.ndarray
+    nodal_Je: np.ndarray | None = None
+    nodal_pressure: np.ndarray | None = None
 
 
 def checked_jacobian(f2):

@@ -42,7 +42,9 @@ class MixedUPFormulation:
         if not self.stabilization > 0:
             raise ValueError("stabilization must be positive")
 
-    def system(self, bases, material, state):
+    nodal_volume = False
+
+    def system(self, bases, material, state, nodal_Je=None):
         """The nonlinear system of one step on ``bases`` from element ``state``."""
         return MixedUPSystem(bases, material, state, self.stabilization)
 

@@ -40,6 +40,37 @@ def _norm(problem, ev, z):
     return r, float(np.linalg.norm(r[problem.free]))
 
 
+def predict(problem, guess):
+    """Linearised predictor from the start of the step.
+
+    Imposing the prescribed increments on the boundary particles alone puts
+    the whole motion into one layer of elements, which can be driven far
+    into the plastic range and make Newton cycle. Instead the first iterate
+    solves ``K(0) dz = -R(0)`` with the prescribed increments as data, which
+    spreads the motion over the body with the start-of-step (elastic)
+    stiffness. Returns the iterate, or the plain start if that fails.
+    """
+    plain = problem.start(guess)
+    if not np.any(problem.fixed_values):
+        return plain
+    z = guess.copy()
+    z[problem.fixed] = 0.0
+    try:
+        ev = problem.evaluate(z, tangent=True)
+        K = problem.jacobian(ev, z).tocsr()
+        R = problem.residual(ev, z)
+        free, fixed = problem.free, problem.fixed
+        rhs = -R[free] - K[free][:, fixed] @ problem.fixed_values
+        z[free] += spla.spsolve(K[free][:, free].tocsc(), rhs)
+        z[fixed] = problem.fixed_values
+        if not np.all(np.isfinite(z)):
+            return plain
+        problem.evaluate(z, tangent=False)  # admissible?
+    except (InadmissibleState, RuntimeError):
+        return plain
+    return z
+
+
 def solve(problem, z0, options):
     """Solve ``problem`` from ``z0`` (prescribed values already set in ``z0``).
 

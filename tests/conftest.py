@@ -1,0 +1,37 @@
+"""Shared scene builders for the tests. Units: mm, N, MPa."""
+
+import numpy as np
+import pytest
+
+STEEL = {"model": "j2", "E": 210e3, "nu": 0.3, "yield_stress": 450.0, "hardening_modulus": 129.0}
+
+
+def block_scene(material, *, kind="mixed-up", size=(1.0, 1.0), spacing=0.25, steps=10, top=-0.1, **extra):
+    """Unit block on frictionless supports (left ux=0, bottom uy=0), top pulled/pushed to ``top``."""
+    w, h = size
+    scene = {
+        "name": "block",
+        "material": dict(material),
+        "formulation": {"kind": kind},
+        "domain": {"rectangle": {"origin": [0.0, 0.0], "size": [w, h]}, "spacing": spacing},
+        "boundary": [
+            {"name": "left", "select": {"x": 0.0}, "displacement": [0.0, "free"]},
+            {"name": "bottom", "select": {"y": 0.0}, "displacement": ["free", 0.0]},
+            {"name": "top", "select": {"y": h}, "displacement": ["free", top]},
+        ],
+        "probe": [{"name": "corner", "point": [w, h]}],
+        "time": {"steps": steps},
+    }
+    scene.update(extra)
+    return scene
+
+
+@pytest.fixture
+def steel():
+    """The seed paper's steel (mm-N-MPa)."""
+    return dict(STEEL)
+
+
+def rng(seed=0):
+    """Deterministic generator."""
+    return np.random.default_rng(seed)
