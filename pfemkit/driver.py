@@ -132,7 +132,7 @@ class Simulation:
         except StepFailed as exc:
             if depth >= self.scene.solver.max_cutbacks:
                 raise StepFailed(
-                    f"{exc} (after {depth} cutbacks, substep dt = {t1 - t0:.3g})"
+                    f"{exc} in substep t = {t0:.6g} .. {t1:.6g} (after {depth} cutbacks)"
                 ) from None
             log.warning("t=%.6g: %s; cutting the step in half", t0, exc)
         mid = 0.5 * (t0 + t1)

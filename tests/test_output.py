@@ -1,0 +1,63 @@
+"""The command line writes history.csv, summary.json and a .pvd series pyvista can read."""
+
+import json
+import os
+
+import numpy as np
+import pytest
+
+from pfemkit.cli import main
+from pfemkit.io.history import History
+
+EXAMPLE = os.path.join(os.path.dirname(__file__), "..", "examples", "cook_membrane.toml")
+POINT_FIELDS = [
+    "displacement",
+    "velocity",
+    "sigma_xx",
+    "sigma_yy",
+    "sigma_xy",
+    "sigma_zz",
+    "von_mises",
+    "pressure",
+    "eq_plastic_strain",
+]
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("cook")
+    code = main(["run", EXAMPLE, "--out", str(out), "--overwrite", "--quiet", "--set", "domain.divisions=[8,8]"])
+    assert code == 0
+    return out
+
+
+def test_history_columns(run_dir):
+    h = History.read_csv(run_dir / "history.csv")
+    for col in ["step", "time", "n_particles", "n_elements", "volume", "newton_iterations", "wall_time"]:
+        assert col in h.columns
+    for col in ["reaction_clamp_x", "reaction_clamp_y", "probe_tip_ux", "probe_tip_uy"]:
+        assert col in h.columns
+    assert len(h) == 10
+    np.testing.assert_allclose(h["reaction_clamp_y"], -100.0 * h["time"], rtol=1e-8)
+    assert np.all(np.diff(h["wall_time"]) > 0)
+
+
+def test_summary(run_dir):
+    s = json.loads((run_dir / "summary.json").read_text())
+    assert s["scene"] == "cook-membrane" and s["converged"] is True
+    assert s["n_particles"] == 81 and s["n_elements"] == 128
+    assert s["pfemkit_version"] and s["wall_time"] > 0
+
+
+def test_pvd_time_series_has_every_field(run_dir):
+    pv = pytest.importorskip("pyvista")
+    reader = pv.get_reader(str(run_dir / "cook-membrane.pvd"))
+    assert len(reader.time_values) == 10
+    reader.set_active_time_value(reader.time_values[-1])
+    mesh = reader.read()[0]
+    for name in POINT_FIELDS:
+        assert name in mesh.point_data, name
+    h = History.read_csv(run_dir / "history.csv")
+    tip = np.argmin(np.linalg.norm(mesh.points[:, :2] - mesh.point_data["displacement"][:, :2] - [48, 60], axis=1))
+    assert mesh.point_data["displacement"][tip, 1] == pytest.approx(h["probe_tip_uy"][-1], rel=1e-12)
+    assert mesh.n_cells == 128
