@@ -83,7 +83,7 @@ class MixedUPSystem:
         f2 = self.bases.deformation_gradient(du)
         j = checked_jacobian(f2)
         m = f2.shape[0]
-        p_c = self.bases.scalar.interpolate(p).value[:, 0]
+        p_c = np.asarray(self.bases.scalar.interpolate(p))[:, 0]
         if tangent:
             Pc, gc, sigma, new = self._piola(perturbed(f2), self.state.repeat(4), np.tile(p_c, 4))
             P, A = split(Pc, m)
