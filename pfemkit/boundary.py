@@ -56,11 +56,12 @@ class BoundaryConditions:
                 self.dead.append((dead_traction(X0, edges, b.traction, self.n), amp))
             else:
                 self.pressures.append((b.nodes, b.pressure, amp))
-        owner = {}
-        for con in self.constraints:
-            for d in con.dofs:
-                owner.setdefault(int(d), con.name)
-        self._reaction_owner = owner
+        # each constrained dof reports its reaction under the first boundary naming it
+        names = self.dirichlet_names
+        dofs = [np.zeros(0, dtype=np.int64)] + [c.dofs for c in self.constraints]
+        owner = [np.zeros(0, dtype=np.int64)] + [np.full(len(c.dofs), names.index(c.name)) for c in self.constraints]
+        self._owner_dofs, first = np.unique(np.concatenate(dofs), return_index=True)
+        self._owner = np.concatenate(owner)[first]
 
     @property
     def dirichlet_names(self):
@@ -96,7 +97,6 @@ class BoundaryConditions:
 
     def reactions(self, residual_u):
         """Total reaction ``(Rx, Ry)`` per Dirichlet boundary from ``f_int - f_ext``."""
-        out = {name: np.zeros(2) for name in self.dirichlet_names}
-        for dof, name in self._reaction_owner.items():
-            out[name][dof % 2] += residual_u[dof]
-        return out
+        totals = np.zeros((len(self.dirichlet_names), 2))
+        np.add.at(totals, (self._owner, self._owner_dofs % 2), residual_u[self._owner_dofs])
+        return {name: totals[i] for i, name in enumerate(self.dirichlet_names)}

@@ -247,6 +247,10 @@ def simulate(scene, out=None, *, overwrite=False, progress=None):
                 )
             if progress:
                 progress(step, steps, t1, row)
+    except BaseException as exc:  # interrupted or crashed: say so in the summary, keep the files
+        converged = False
+        message = "interrupted" if isinstance(exc, KeyboardInterrupt) else f"aborted: {type(exc).__name__}: {exc}"
+        raise
     finally:
         wall = clock.perf_counter() - start
         if out:

@@ -61,3 +61,19 @@ def test_pvd_time_series_has_every_field(run_dir):
     tip = np.argmin(np.linalg.norm(mesh.points[:, :2] - mesh.point_data["displacement"][:, :2] - [48, 60], axis=1))
     assert mesh.point_data["displacement"][tip, 1] == pytest.approx(h["probe_tip_uy"][-1], rel=1e-12)
     assert mesh.n_cells == 128
+
+
+def test_interrupted_run_keeps_results_and_says_so(tmp_path):
+    import pfemkit
+
+    def stop_after_two(step, steps, t, row):
+        if step == 2:
+            raise KeyboardInterrupt
+
+    scene = pfemkit.load_scene(EXAMPLE, ["domain.divisions=[4,4]"])
+    with pytest.raises(KeyboardInterrupt):
+        pfemkit.simulate(scene, out=tmp_path / "o", progress=stop_after_two)
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert summary["converged"] is False and summary["message"] == "interrupted"
+    assert summary["steps_completed"] == 2
+    assert len(History.read_csv(tmp_path / "o" / "history.csv")) == 2

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 from skfem import asm
 
+from ..errors import InadmissibleState
 from ..materials.neo_hookean import volumetric_pressure
 from .evaluation import Evaluation, checked_jacobian, head_state
 from .forms import internal_force, material_tangent
@@ -65,8 +66,6 @@ class DisplacementSystem:
             P, sigma, new = self._piola(f2, self.state)
             K = None
         if not np.all(np.isfinite(P)):
-            from ..errors import InadmissibleState
-
             raise InadmissibleState("non-finite stress")
         force = asm(internal_force, self.bases.vector, P=to_field(P))
         return Evaluation(force, K, sigma[:m].real, head_state(new, m), j)

@@ -34,9 +34,10 @@ from skfem import asm
 
 from ..errors import InadmissibleState
 from ..materials.neo_hookean import volumetric_pressure, volumetric_stiffness
+from ..meshing import orient_ccw
 from .evaluation import Evaluation, checked_jacobian, head_state
 from .forms import internal_force, material_tangent
-from .kinematics import inv_transpose2, to_field
+from .kinematics import embed_plane_strain, inv_transpose2, to_field
 from .tangent import perturbed, split
 
 # local (x_i, y_{i+1}) pairs of a triangle's area Hessian: d2a/dx_i dy_j = +1/2 for j = i+1
@@ -61,8 +62,6 @@ class NodalPressureSystem:
 
     def __init__(self, bases, material, state, nodal_Je):
         self.bases, self.material, self.state = bases, material, state
-        from ..meshing import orient_ccw
-
         self.x_n = bases.mesh.p.T.copy()
         # skfem may reorder an element's nodes; signed areas need them counter-clockwise
         self.tri = orient_ccw(self.x_n, bases.mesh.t.T.copy())
@@ -110,8 +109,6 @@ class NodalPressureSystem:
         return h
 
     def _deviatoric_piola(self, f2, state, Je_e_n):
-        from .kinematics import embed_plane_strain
-
         s, new = self.material.update(embed_plane_strain(f2), state)
         P = (s[:, :2, :2] / Je_e_n[:, None, None]) @ inv_transpose2(f2)
         return P, s, new

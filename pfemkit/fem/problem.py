@@ -3,6 +3,8 @@
 import numpy as np
 import scipy.sparse as sp
 
+from .loads import follower_pressure
+
 
 class StepProblem:
     """``R(z) = f_int(z) - f_ext(z)`` with prescribed displacement increments.
@@ -34,8 +36,13 @@ class StepProblem:
         return z
 
     def _external(self, z):
-        from .loads import follower_pressure
+        if self._loads is not None and self._loads[0] is z:
+            return self._loads[1]
+        loads = self._compute_external(z)
+        self._loads = (z, loads)  # residual and jacobian of one iterate share it
+        return loads
 
+    def _compute_external(self, z):
         n = self.x_n.shape[0]
         f = np.zeros(self.system.n_dofs)
         f[: self.n_u] = self.dead

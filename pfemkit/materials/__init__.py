@@ -60,7 +60,7 @@ def _j2(reader):
     delta = reader.number("saturation_exponent", ge=0.0, default=0.0)
     if sat is not None and sat < yield_stress:
         reader.fail_key("saturation_stress", f"must be >= yield_stress ({yield_stress:g}), got {sat:g}")
-    if (sat is None) != (not reader.has("saturation_exponent")):
+    if (sat is not None) != reader.has("saturation_exponent"):
         reader.fail("saturation_stress and saturation_exponent go together")
     return J2Plasticity(bulk, shear, yield_stress, hardening, sat, delta)
 
