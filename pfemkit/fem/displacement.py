@@ -12,12 +12,11 @@ from dataclasses import dataclass
 import numpy as np
 from skfem import asm
 
-from ..errors import InadmissibleState
 from ..materials.neo_hookean import volumetric_pressure
 from .evaluation import Evaluation, checked_jacobian, head_state
 from .forms import internal_force, material_tangent
-from .kinematics import embed_plane_strain, inv_transpose2, to_field
-from .tangent import perturbed, split
+from .kinematics import det2, embed_plane_strain, inv_transpose2, to_field
+from .tangent import evaluate
 
 
 @dataclass(frozen=True)
@@ -48,24 +47,17 @@ class DisplacementSystem:
 
     def _piola(self, f2, state):
         s, new = self.material.update(embed_plane_strain(f2), state)
-        sigma = s / new.Je[:, None, None] + (volumetric_pressure(new.Je, self.material.bulk_modulus))[:, None, None] * np.eye(3)
-        j = f2[:, 0, 0] * f2[:, 1, 1] - f2[:, 0, 1] * f2[:, 1, 0]
-        P = j[:, None, None] * sigma[:, :2, :2] @ inv_transpose2(f2)
-        return P, sigma, new
+        pressure = volumetric_pressure(new.Je, self.material.bulk_modulus)
+        sigma = s / new.Je[:, None, None] + pressure[:, None, None] * np.eye(3)
+        P = det2(f2)[:, None, None] * sigma[:, :2, :2] @ inv_transpose2(f2)
+        return (P,), (sigma, new)
 
     def evaluate(self, z, tangent=True):
         """Internal force (and tangent) at the trial increment ``z``."""
         f2 = self.bases.deformation_gradient(z)
         j = checked_jacobian(f2)
         m = f2.shape[0]
-        if tangent:
-            Pc, sigma, new = self._piola(perturbed(f2), self.state.repeat(4))
-            P, A = split(Pc, m)
-            K = asm(material_tangent, self.bases.vector, A=to_field(A))
-        else:
-            P, sigma, new = self._piola(f2, self.state)
-            K = None
-        if not np.all(np.isfinite(P)):
-            raise InadmissibleState("non-finite stress")
+        (P,), derivatives, (sigma, new) = evaluate(self._piola, f2, self.state, tangent=tangent)
+        K = None if derivatives is None else asm(material_tangent, self.bases.vector, A=to_field(derivatives[0]))
         force = asm(internal_force, self.bases.vector, P=to_field(P))
         return Evaluation(force, K, sigma[:m].real, head_state(new, m), j)

@@ -21,12 +21,11 @@ import numpy as np
 import scipy.sparse as sp
 from skfem import asm
 
-from ..errors import InadmissibleState
 from ..materials.neo_hookean import volumetric_pressure
 from .evaluation import Evaluation, checked_jacobian, head_state
 from .forms import internal_force, material_tangent, scalar_source, scalar_vector, vector_scalar
 from .kinematics import det2, embed_plane_strain, inv_transpose2, to_field
-from .tangent import perturbed, split
+from .tangent import evaluate
 
 
 @dataclass(frozen=True)
@@ -75,7 +74,7 @@ class MixedUPSystem:
         fit = inv_transpose2(f2)
         P = det2(f2)[:, None, None] * sigma[:, :2, :2] @ fit
         g = volumetric_pressure(new.Je, self.material.bulk_modulus)
-        return P, g, sigma, new
+        return (P, g), (sigma, new)
 
     def evaluate(self, z, tangent=True):
         """Internal force (and tangent) at the trial ``z = [du, p]``."""
@@ -84,19 +83,13 @@ class MixedUPSystem:
         j = checked_jacobian(f2)
         m = f2.shape[0]
         p_c = np.asarray(self.bases.scalar.interpolate(p))[:, 0]
-        if tangent:
-            Pc, gc, sigma, new = self._piola(perturbed(f2), self.state.repeat(4), np.tile(p_c, 4))
-            P, A = split(Pc, m)
-            g, C = split(gc, m)
-        else:
-            P, g, sigma, new = self._piola(f2, self.state, p_c)
-        if not (np.all(np.isfinite(P)) and np.all(np.isfinite(g))):
-            raise InadmissibleState("non-finite stress")
+        (P, g), derivatives, (sigma, new) = evaluate(self._piola, f2, self.state, p_c, tangent=tangent)
         vec, sca = self.bases.vector, self.bases.scalar
         f_u = asm(internal_force, vec, P=to_field(P))
         f_p = asm(scalar_source, sca, g=g[:, None]) / self.h + self.K_pp @ p
         K = None
         if tangent:
+            A, C = derivatives
             B = j[:, None, None] * inv_transpose2(f2)
             K_uu = asm(material_tangent, vec, A=to_field(A))
             K_up = asm(vector_scalar, sca, vec, B=to_field(B))

@@ -38,7 +38,7 @@ from ..meshing import orient_ccw
 from .evaluation import Evaluation, checked_jacobian, head_state
 from .forms import internal_force, material_tangent
 from .kinematics import embed_plane_strain, inv_transpose2, to_field
-from .tangent import perturbed, split
+from .tangent import evaluate
 
 # local (x_i, y_{i+1}) pairs of a triangle's area Hessian: d2a/dx_i dy_j = +1/2 for j = i+1
 _NEXT = ((0, 1), (1, 2), (2, 0))
@@ -78,6 +78,9 @@ class NodalPressureSystem:
         # dof indices of each element's 6 coordinates (x0, y0, x1, y1, x2, y2)
         self.edofs = np.stack([2 * self.tri[:, k // 2] + (k % 2) for k in range(6)], axis=1)
         self._hessian_pattern = self._area_hessian_pattern()
+        # sparsity indices of G and of the area Hessians: fixed for the step, built once
+        self._g_rows = np.repeat(np.arange(m), 6)
+        self._hessian_index = (np.repeat(self.edofs, 6, axis=1).ravel(), np.tile(self.edofs, (1, 6)).ravel())
 
     def initial_guess(self, pressure):
         """Zero increment."""
@@ -111,7 +114,7 @@ class NodalPressureSystem:
     def _deviatoric_piola(self, f2, state, Je_e_n):
         s, new = self.material.update(embed_plane_strain(f2), state)
         P = (s[:, :2, :2] / Je_e_n[:, None, None]) @ inv_transpose2(f2)
-        return P, s, new
+        return (P,), (s, new)
 
     def evaluate(self, z, tangent=True):
         """Internal force (and tangent) at the trial increment ``z``."""
@@ -119,9 +122,7 @@ class NodalPressureSystem:
         j = checked_jacobian(f2)
         m = f2.shape[0]
         x = self.x_n + z.reshape(-1, 2)
-        a = self._areas(x)
-        if np.any(a <= 0):
-            raise InadmissibleState(f"{int(np.sum(a <= 0))} element(s) inverted (J <= 0)")
+        a = self.A * j  # current areas; j > 0 was checked above
         theta = (self.B @ a) / self.V
         Je_nodes = self.Je_n * theta
         if np.any(Je_nodes <= 0) or not np.all(np.isfinite(Je_nodes)):
@@ -130,30 +131,20 @@ class NodalPressureSystem:
         p_nodes = volumetric_pressure(Je_nodes, kappa)
         p_bar = self.B.T @ p_nodes  # B^T carries the 1/3 weights: the mean over the 3 nodes
         Je_e_n = self.state.Je
-        if tangent:
-            Pc, s, new = self._deviatoric_piola(perturbed(f2), self.state.repeat(4), np.tile(Je_e_n, 4))
-            P, A = split(Pc, m)
-            K_dev = asm(material_tangent, self.bases.vector, A=to_field(A))
-        else:
-            P, s, new = self._deviatoric_piola(f2, self.state, Je_e_n)
-        if not np.all(np.isfinite(P)):
-            raise InadmissibleState("non-finite stress")
+        (P,), derivatives, (s, new) = evaluate(self._deviatoric_piola, f2, self.state, Je_e_n, tangent=tangent)
         g = self._area_gradient(x)
         force = asm(internal_force, self.bases.vector, P=to_field(P))
         np.add.at(force, self.edofs, p_bar[:, None] * g)
         K = None
         if tangent:
             n = self.n_u
-            G = sp.csr_matrix(
-                (g.ravel(), (np.repeat(np.arange(m), 6), self.edofs.ravel())), shape=(m, n)
-            )
+            K_dev = asm(material_tangent, self.bases.vector, A=to_field(derivatives[0]))
+            G = sp.csr_matrix((g.ravel(), (self._g_rows, self.edofs.ravel())), shape=(m, n))
             BG = (self.B @ G).tocsr()
             weight = volumetric_stiffness(Je_nodes, kappa) * self.Je_n / self.V
             K_vol = BG.T @ sp.diags(weight) @ BG
             hv = p_bar[:, None, None] * self._hessian_pattern[None]
-            r = np.repeat(self.edofs, 6, axis=1).ravel()
-            c = np.tile(self.edofs, (1, 6)).ravel()
-            K_geo = sp.coo_matrix((hv.ravel(), (r, c)), shape=(n, n))
+            K_geo = sp.coo_matrix((hv.ravel(), self._hessian_index), shape=(n, n))
             K = (K_dev + K_vol + K_geo).tocsr()
         Je_e = j * Je_e_n
         sigma = s[:m].real / Je_e[:, None, None] + p_bar[:, None, None] * np.eye(3)

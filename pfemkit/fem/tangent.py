@@ -11,6 +11,8 @@ evaluations.
 
 import numpy as np
 
+from ..errors import InadmissibleState
+
 STEP = 1e-30
 _COMPONENTS = ((0, 0), (0, 1), (1, 0), (1, 1))
 
@@ -35,3 +37,25 @@ def split(value, n):
     for k, (a, b) in enumerate(_COMPONENTS):
         deriv[..., a, b] = v[k].imag / STEP
     return real, deriv
+
+
+def evaluate(fun, f2, state, *args, tangent=True):
+    """Call a stress update ``fun(f2, state, *args) -> (outputs, rest)`` with or without derivatives.
+
+    ``outputs`` is a tuple of arrays to differentiate with respect to ``f2``;
+    ``rest`` anything else the update returns (its first ``n`` points are
+    the real values). Per-point ``args`` are tiled for the batched call.
+    Returns ``(values, derivatives or None, rest)`` and raises
+    :class:`InadmissibleState` if a value is not finite.
+    """
+    n = f2.shape[0]
+    if tangent:
+        outputs, rest = fun(perturbed(f2), state.repeat(4), *(np.tile(a, 4) for a in args))
+        pairs = [split(o, n) for o in outputs]
+        values, derivatives = tuple(p[0] for p in pairs), tuple(p[1] for p in pairs)
+    else:
+        values, rest = fun(f2, state, *args)
+        derivatives = None
+    if not all(np.all(np.isfinite(v)) for v in values):
+        raise InadmissibleState("non-finite stress")
+    return values, derivatives, rest
