@@ -27,9 +27,15 @@ class _Constraint:
 
 
 class BoundaryConditions:
-    """Constraints, dead loads and follower pressures of a scene on its particles."""
+    """Constraints, dead loads and follower pressures of a scene on its particles.
 
-    def __init__(self, scene, X0, triangles):
+    ``X0`` and ``triangles`` describe the particles taking part in the solve.
+    When that is a subset of the cloud (PFEM: particles outside every
+    element are left out), ``local`` maps each cloud index to its index in
+    the subset, or -1; conditions on left-out particles do not apply.
+    """
+
+    def __init__(self, scene, X0, triangles, local=None):
         self.scene = scene
         self.n = len(X0)
         self.constraints = []
@@ -38,11 +44,11 @@ class BoundaryConditions:
         edges0 = boundary_edges(triangles)
         for b in scene.boundaries:
             amp = b.amplitude or scene.time.amplitude
+            nodes = b.nodes if local is None else local[b.nodes][local[b.nodes] >= 0]
             if b.kind in ("displacement", "velocity"):
                 for c, comp in enumerate(b.components):
                     if comp.kind == "free":
                         continue
-                    nodes = b.nodes
                     if comp.kind == "affine":
                         value = X0[nodes] @ np.asarray(comp.row)
                     else:
@@ -52,10 +58,10 @@ class BoundaryConditions:
                         _Constraint(b.name, 2 * nodes + c, nodes, np.full(len(nodes), c), kind, value, amp)
                     )
             elif b.kind == "traction":
-                edges = edges_within(edges0, b.nodes)
+                edges = edges_within(edges0, nodes)
                 self.dead.append((dead_traction(X0, edges, b.traction, self.n), amp))
             else:
-                self.pressures.append((b.nodes, b.pressure, amp))
+                self.pressures.append((nodes, b.pressure, amp))
         # each constrained dof reports its reaction under the first boundary naming it
         names = self.dirichlet_names
         dofs = [np.zeros(0, dtype=np.int64)] + [c.dofs for c in self.constraints]

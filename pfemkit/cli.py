@@ -1,4 +1,4 @@
-"""Command line: ``pfemkit run | validate``.
+"""Command line: ``pfemkit run | validate | plugins``.
 
 Exit codes: 0 success, 2 invalid input (scene, options, output directory),
 3 the solver stopped (results up to the last converged step are kept).
@@ -30,6 +30,9 @@ def _parser():
     val = sub.add_parser("validate", help="check a scene without running it")
     val.add_argument("scene", help="scene file (TOML)")
     val.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scene key")
+
+    plug = sub.add_parser("plugins", help="list the registered strategies, materials and formulations")
+    plug.add_argument("--check", action="store_true", help="also load each one and report failures")
     return p
 
 
@@ -111,11 +114,29 @@ def _validate(args):
     return 0
 
 
+def _plugins(args):
+    from .plugins import PluginError, all_registries
+
+    failures = 0
+    for registry in all_registries():
+        print(f"{registry.kind}s ({registry.group}):")
+        for entry in registry.entries():
+            status = ""
+            if args.check:
+                try:
+                    registry.load(entry.name)
+                    status = "  ok"
+                except PluginError as exc:
+                    status, failures = f"  BROKEN: {exc}", failures + 1
+            print(f"  {entry.name:<22} {entry.distribution:<22} {entry.target}{status}")
+    return 2 if failures else 0
+
+
 def main(argv=None):
     """Entry point of the ``pfemkit`` command."""
     args = _parser().parse_args(argv)
     try:
-        return {"run": _run, "validate": _validate}[args.command](args)
+        return {"run": _run, "validate": _validate, "plugins": _plugins}[args.command](args)
     except PfemkitError as exc:
         print(f"pfemkit: error: {exc}", file=sys.stderr)
         return exc.exit_code if exc.exit_code != 1 else 2

@@ -1,17 +1,25 @@
-"""The time loop: one updated-Lagrangian solve per step, particles carry the state.
+"""The time loop: the paper's Fig. 1, one updated-Lagrangian solve per step.
 
-Per step (the paper's Fig. 1 without remeshing, which arrives with the PFEM
-strategies): build the mesh on the particles' current positions, interpolate
-their state to the element centroids, solve the step with Newton (cutting the
-step in halves when it fails), move the particles, and carry the centroid
-state back to them by increments. Then record history and output.
+Per step (:meth:`Simulation.step`):
+
+1. detect the boundary of the particle cloud (the scene's ``BoundaryDetector``);
+2. remesh the detected shape (``Remesher``);
+3. drop the paper's bad elements: two nodes on the tool boundary and the
+   centroid inside the tool (§2.2);
+4. solve the step with Newton on the particles that belong to an element,
+   with contact against the tool, halving the step when it fails;
+5. move the particles (free ones, outside every element, keep their velocity);
+6. carry the Gauss-point state back to the particles by increments;
+7. refine the cloud (``Refiner``).
+
+A scene without ``[strategies]`` skips 1-3 and 7 and keeps its initial mesh.
 """
 
 import json
 import logging
 import os
 import time as clock
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -20,16 +28,30 @@ from .boundary import BoundaryConditions
 from .errors import PfemkitError
 from .fem import newton
 from .fem.forms import Bases
+from .fem.loads import boundary_edges
 from .fem.problem import StepProblem
 from .io.atomic import write_text
 from .io.history import History, HistoryWriter
 from .io.vtk import PVDWriter
 from .materials.state import MaterialState
+from .mesh_quality import min_angle
 from .particles import Particles
 from .scene import load_scene
+from .strategies.base import CloudScale, StepMesh
 from .transfer import element_to_particles, increments_to_particles, to_elements
 
 log = logging.getLogger(__name__)
+
+PHASES = ("detect", "remesh", "solve", "transfer", "refine")
+
+
+@dataclass(frozen=True)
+class MeshStep:
+    """The mesh of one step: triangles over the cloud and what building it did."""
+
+    triangles: np.ndarray
+    n_dropped: int = 0
+    times: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -39,9 +61,16 @@ class StepOutcome:
     particles: Particles
     stress: np.ndarray  # element Cauchy stress (M, 3, 3)
     areas: np.ndarray  # element areas at the end of the step
+    areas_start: np.ndarray
+    element_state: np.ndarray  # (M, 6) Gauss-point state at the end of the step
     iterations: int
     residuals: list
     reactions: dict
+    tool_force: np.ndarray  # (2,) force the workpiece exerts on the tool
+    contact_particles: int
+    penetration: float
+    augmentations: int
+    times: dict
 
 
 @dataclass
@@ -62,6 +91,12 @@ class StepFailed(Exception):
     """A step could not be solved even with the smallest allowed substep."""
 
 
+def young_modulus(material):
+    """Young's modulus from the material's bulk and shear moduli."""
+    k, g = material.bulk_modulus, material.shear_modulus
+    return 9.0 * k * g / (3.0 * k + g)
+
+
 class Simulation:
     """The state machine behind :func:`simulate` (one instance per run)."""
 
@@ -69,66 +104,160 @@ class Simulation:
         self.scene = scene
         self.material = scene.material
         self.formulation = scene.formulation
-        self.triangles = scene.domain.triangles
+        self.strategies = scene.strategies
+        self.tool = scene.tool
+        self.contact = scene.contact
+        self.initial_triangles = scene.domain.triangles
         self.particles = Particles.at_rest(scene.domain.points)
-        self.bc = BoundaryConditions(scene, self.particles.X0, self.triangles)
+        # measured once, on the initial cloud (alpha-1 keeps h_min from the first step)
+        self.scale = CloudScale.of(scene.domain.points)
         self.length = scene.domain.size
+        self.young = young_modulus(self.material)
+        # round-off floor of the residual (see pfemkit.fem.newton)
         self.force_floor = 1e-5 * max(self.material.bulk_modulus, self.material.shear_modulus) * self.length
+        # a node within this distance of the tool outline counts as on it (bad elements, §2.2)
+        self.on_tool_tolerance = 0.1 * self.scale.spacing
 
-    # -- one solve ------------------------------------------------------------
-    def solve(self, particles, t0, t1):
-        """Advance ``particles`` from ``t0`` to ``t1`` in one Newton solve, or raise."""
-        tri = self.triangles
-        bases = Bases.build(particles.x, tri)
-        element_cols = to_elements(tri, particles.state)
+    # -- steps 1-3 --------------------------------------------------------------
+    def build_mesh(self, particles):
+        """The step's mesh over ``particles`` (detect, remesh, drop bad elements)."""
+        if self.strategies is None:
+            return MeshStep(self.initial_triangles)
+        x = particles.x
+        t0 = clock.perf_counter()
+        shape = self.strategies.boundary.detect(x, self.scale)
+        t1 = clock.perf_counter()
+        triangles = np.asarray(self.strategies.remesh.remesh(x, shape), dtype=np.int64).reshape(-1, 3)
+        _check_triangles(triangles, len(particles), self.scene.strategy_names.get("remesh"))
+        n_dropped = 0
+        if self.tool is not None and len(triangles):
+            bad = self.tool.overlapping_elements(x, triangles, self.on_tool_tolerance)
+            n_dropped = int(bad.sum())
+            triangles = triangles[~bad]
+        t2 = clock.perf_counter()
+        if len(triangles) == 0:
+            raise StepFailed("the boundary detection left no element")
+        return MeshStep(triangles, n_dropped, {"detect": t1 - t0, "remesh": t2 - t1})
+
+    # -- steps 4-6 ----------------------------------------------------------------
+    def solve(self, particles, triangles, t0, t1):
+        """Advance ``particles`` from ``t0`` to ``t1`` on ``triangles`` in one Newton solve, or raise."""
+        start = clock.perf_counter()
+        n = len(particles)
+        active = np.unique(triangles)
+        local = np.full(n, -1, dtype=np.int64)
+        local[active] = np.arange(len(active))
+        tri = local[triangles]
+        x_n, X0 = particles.x[active], particles.X0[active]
+        nodal_state = particles.state[active]
+        bases = Bases.build(x_n, tri)
+        element_cols = to_elements(tri, nodal_state)
         system = self.formulation.system(
-            bases, self.material, MaterialState.from_columns(element_cols), nodal_Je=particles.state[:, 4]
+            bases, self.material, MaterialState.from_columns(element_cols), nodal_Je=nodal_state[:, 4]
         )
-        dofs, values = self.bc.prescribed(t0, t1, particles.x, particles.X0)
-        problem = StepProblem(
-            system,
-            particles.x,
-            dofs,
-            values,
-            self.bc.dead_load(t1),
-            self.bc.follower_loads(t1, tri),
-            self.length,
-            self.force_floor,
-        )
-        result = newton.solve(problem, newton.predict(problem, system.initial_guess(particles.pressure)), self.scene.solver)
-        log.info(
-            "t=%.6g..%.6g newton %s in %d iterations, |R|: %s",
-            t0,
-            t1,
-            "converged" if result.converged else "FAILED",
-            result.iterations,
-            " ".join(f"{r:.2e}" for r in result.residuals),
-        )
-        if not result.converged:
-            raise StepFailed(result.reason)
+        bc = BoundaryConditions(self.scene, X0, tri, local)
+        dofs, values = bc.prescribed(t0, t1, x_n, X0)
+        contact = None
+        if self.contact is not None:
+            candidates = np.unique(boundary_edges(tri))
+            contact = self.contact.begin_step(
+                self.tool, x_n, candidates, spacing=self.scale.spacing, modulus=self.young
+            )
+        guess = None
+        iterations, residuals, augmentations = 0, [], 0
+        force_floor = self.force_floor
+        if contact is not None:  # round-off in k * x: the same 1e-5 margin as for the moduli
+            force_floor = max(force_floor, 1e-5 * contact.stiffness * self.length)
+        while True:
+            problem = StepProblem(
+                system,
+                x_n,
+                dofs,
+                values,
+                bc.dead_load(t1),
+                bc.follower_loads(t1, tri),
+                self.length,
+                force_floor,
+                contact,
+            )
+            if guess is None:
+                guess = newton.predict(problem, system.initial_guess(particles.pressure[active]))
+            result = newton.solve(problem, problem.start(guess), self.scene.solver)
+            iterations += result.iterations
+            residuals += result.residuals
+            log.info(
+                "t=%.6g..%.6g newton %s in %d iterations, |R|: %s",
+                t0,
+                t1,
+                "converged" if result.converged else "FAILED",
+                result.iterations,
+                " ".join(f"{r:.2e}" for r in result.residuals),
+            )
+            if not result.converged:
+                raise StepFailed(result.reason)
+            if contact is None:
+                break
+            x_trial = x_n + result.z[: system.n_u].reshape(-1, 2)
+            following = contact.augmented(x_trial)
+            if following is None:
+                break
+            contact, guess, augmentations = following, result.z, augmentations + 1
+        solved = clock.perf_counter()
         ev, z = result.evaluation, result.z
         n_u = system.n_u
-        x1 = particles.x + z[:n_u].reshape(-1, 2)
+        x1_local = x_n + z[:n_u].reshape(-1, 2)
         areas = bases.areas * ev.j
         increments = ev.state.to_columns() - element_cols
-        state1 = particles.state + increments_to_particles(tri, areas, increments, len(particles))
+        state1 = particles.state.copy()
+        state1[active] += increments_to_particles(tri, areas, increments, len(active))
         if ev.nodal_Je is not None:
-            state1[:, 4] = ev.nodal_Je  # volume measured on the particles themselves: no transfer
+            state1[active, 4] = ev.nodal_Je  # volume measured on the particles themselves: no transfer
+        pressure1 = particles.pressure.copy()
         if ev.nodal_pressure is not None:
-            pressure1 = ev.nodal_pressure.copy()
+            pressure1[active] = ev.nodal_pressure
         elif self.formulation.has_pressure:
-            pressure1 = z[n_u:].copy()
+            pressure1[active] = z[n_u:]
         else:
             mean = np.trace(ev.stress, axis1=1, axis2=2)[:, None] / 3.0
-            pressure1 = element_to_particles(tri, areas, mean, len(particles))[:, 0]
-        reactions = self.bc.reactions(problem.residual(ev, z)[:n_u])
+            pressure1[active] = element_to_particles(tri, areas, mean, len(active))[:, 0]
+        x1 = particles.x + particles.v * (t1 - t0)  # free particles keep their velocity
+        x1[active] = x1_local
+        if self.tool is not None and len(active) < n:
+            free = np.setdiff1d(np.arange(n), active)
+            x1[free] = self.tool.pushed_out(x1[free], clearance=0.01 * self.scale.spacing)
+        reactions = bc.reactions(problem.residual(ev, z)[:n_u])
+        tool_force = np.zeros(2)
+        contact_particles, penetration = 0, 0.0
+        if contact is not None:
+            fc = problem.contact_force(z).reshape(-1, 2)
+            tool_force = -fc.sum(axis=0)
+            contact_particles = int(np.count_nonzero(np.any(fc != 0.0, axis=1)))
+            penetration = contact.penetration(x1_local)
         moved = particles.updated(x=x1, state=state1, pressure=pressure1)
-        return StepOutcome(moved, ev.stress, areas, result.iterations, result.residuals, reactions)
+        done = clock.perf_counter()
+        return StepOutcome(
+            moved,
+            ev.stress,
+            areas,
+            bases.areas.copy(),
+            ev.state.to_columns(),
+            iterations,
+            residuals,
+            reactions,
+            tool_force,
+            contact_particles,
+            penetration,
+            augmentations,
+            {"solve": solved - start, "transfer": done - solved},
+        )
 
-    def advance(self, particles, t0, t1, depth=0):
-        """Advance over ``[t0, t1]``, halving the step on failure; return ``(outcome, cutbacks)``."""
+    def advance(self, particles, triangles, t0, t1, depth=0):
+        """Advance over ``[t0, t1]``, halving the step on failure; return ``(outcome, cutbacks)``.
+
+        The substeps keep the step's mesh: its connectivity is rebuilt once per step.
+        """
         try:
-            return self.solve(particles, t0, t1), 0
+            return self.solve(particles, triangles, t0, t1), 0
         except StepFailed as exc:
             if depth >= self.scene.solver.max_cutbacks:
                 raise StepFailed(
@@ -136,19 +265,59 @@ class Simulation:
                 ) from None
             log.warning("t=%.6g: %s; cutting the step in half", t0, exc)
         mid = 0.5 * (t0 + t1)
-        first, c1 = self.advance(particles, t0, mid, depth + 1)
-        second, c2 = self.advance(first.particles, mid, t1, depth + 1)
+        first, c1 = self.advance(particles, triangles, t0, mid, depth + 1)
+        second, c2 = self.advance(first.particles, triangles, mid, t1, depth + 1)
+        times = {k: first.times.get(k, 0.0) + second.times.get(k, 0.0) for k in ("solve", "transfer")}
         return (
             StepOutcome(
                 second.particles,
                 second.stress,
                 second.areas,
+                first.areas_start,
+                second.element_state,
                 first.iterations + second.iterations,
                 first.residuals + second.residuals,
                 second.reactions,
+                second.tool_force,
+                second.contact_particles,
+                second.penetration,
+                first.augmentations + second.augmentations,
+                times,
             ),
             1 + c1 + c2,
         )
+
+    # -- step 7 -----------------------------------------------------------------------
+    def refine(self, before, after, mesh, outcome):
+        """Apply the refiner; return ``(particles, n_inserted, n_relocated, seconds)``."""
+        refiner = self.strategies.refine if self.strategies is not None else None
+        if refiner is None:
+            return after, 0, 0, 0.0
+        start = clock.perf_counter()
+        view = StepMesh(
+            points_start=before.x,
+            points_end=after.x,
+            triangles=mesh.triangles,
+            areas_start=outcome.areas_start,
+            areas_end=outcome.areas,
+            element_state=outcome.element_state,
+            boundary_nodes=np.unique(boundary_edges(mesh.triangles)),
+            scale=self.scale,
+        )
+        refined = refiner.refine(after, view)
+        name = self.scene.strategy_names.get("refine", "refiner")
+        n = len(after)
+        if not isinstance(refined, Particles) or len(refined) < n or not np.array_equal(refined.ids[:n], after.ids):
+            raise PfemkitError(f"refiner {name} broke its contract: it must keep every particle, in order")
+        if not np.all(np.isfinite(refined.x)):
+            raise PfemkitError(f"refiner {name} returned non-finite particle positions")
+        relocated = int(np.count_nonzero(np.any(refined.x[:n] != after.x, axis=1)))
+        return refined, len(refined) - n, relocated, clock.perf_counter() - start
+
+
+def _check_triangles(triangles, n, name):
+    if len(triangles) and (triangles.min() < 0 or triangles.max() >= n):
+        raise PfemkitError(f"remesher {name} returned node indices outside the particle cloud")
 
 
 def _point_data(particles, triangles, stress, areas):
@@ -204,47 +373,50 @@ def simulate(scene, out=None, *, overwrite=False, progress=None):
     """Run ``scene`` (a path, a dict or a :class:`~pfemkit.scene.Scene`).
 
     With ``out`` a directory, write ``history.csv``, ``summary.json`` and the
-    VTK series there. ``progress(step, steps, time, row)`` is called after
-    every step. Returns a :class:`SimulationResult`; a solver failure ends the
-    run early with ``converged = False`` and everything up to that step kept.
+    VTK series there (see :mod:`pfemkit.io.vtk`). ``progress(step, steps,
+    time, row)`` is called after every step. Returns a
+    :class:`SimulationResult`; a solver failure ends the run early with
+    ``converged = False`` and everything up to that step kept.
     """
     scene = load_scene(scene)
     out = _prepare_output(out, overwrite)
     sim = Simulation(scene)
     history = History()
     start = clock.perf_counter()
-    particles, stress, areas = sim.particles, np.zeros((len(sim.triangles), 3, 3)), None
+    particles = sim.particles
+    triangles, stress = sim.initial_triangles, np.zeros((len(sim.initial_triangles), 3, 3))
     converged, message = True, "completed"
     steps, dt = scene.time.steps, scene.time.dt
-    pvd = PVDWriter(out, scene.name) if (out and scene.output.vtk) else None
+    series = _OutputSeries(out, scene) if (out and scene.output.vtk) else None
     writer = HistoryWriter(os.path.join(out, "history.csv"), history) if out else None
+    log.info("strategies: %s", ", ".join(f"{k} = {v}" for k, v in scene.strategy_names.items()) or "none")
     try:
         for step in range(1, steps + 1):
             t0, t1 = (step - 1) * dt, step * dt
             step_start = clock.perf_counter()
             try:
-                outcome, cutbacks = sim.advance(particles, t0, t1)
+                mesh = sim.build_mesh(particles)
+                outcome, cutbacks = sim.advance(particles, mesh.triangles, t0, t1)
             except StepFailed as exc:
                 converged, message = False, f"step {step} (t = {t1:.6g}) failed: {exc}"
                 log.error(message)
                 break
             velocity = (outcome.particles.x - particles.x) / (t1 - t0)
-            particles = outcome.particles.updated(v=velocity)
-            stress, areas = outcome.stress, outcome.areas
-            row = _history_row(scene, sim, step, t1, t1 - t0, particles, outcome, cutbacks, start, step_start)
+            moved = outcome.particles.updated(v=velocity)
+            refined, n_inserted, n_relocated, t_refine = sim.refine(particles, moved, mesh, outcome)
+            times = {**mesh.times, **outcome.times, "refine": t_refine}
+            quality = min_angle(particles.x, mesh.triangles)
+            particles, triangles, stress = refined, mesh.triangles, outcome.stress
+            if series and (step % scene.output.every == 0 or step == steps):
+                series.write(step, t1, particles, triangles, outcome)
+            row = _history_row(
+                scene, step, t1, t1 - t0, particles, mesh, outcome, cutbacks, quality, n_inserted, n_relocated, times
+            )
+            now = clock.perf_counter()
+            row["step_wall_time"], row["wall_time"] = now - step_start, now - start
             history.append(row)
             if writer:
                 writer.flush()
-            if pvd and (step % scene.output.every == 0 or step == steps):
-                alpha_e = to_elements(sim.triangles, particles.state)[:, 5]
-                pvd.write(
-                    step,
-                    t1,
-                    particles.x,
-                    sim.triangles,
-                    _point_data(particles, sim.triangles, stress, areas),
-                    _cell_data(stress, alpha_e),
-                )
             if progress:
                 progress(step, steps, t1, row)
     except BaseException as exc:  # interrupted or crashed: say so in the summary, keep the files
@@ -254,24 +426,83 @@ def simulate(scene, out=None, *, overwrite=False, progress=None):
     finally:
         wall = clock.perf_counter() - start
         if out:
-            _write_summary(out, scene, history, particles, sim, converged, message, wall)
-    return SimulationResult(scene, history, particles, sim.triangles, stress, converged, message, wall)
+            _write_summary(out, scene, history, particles, triangles, converged, message, wall)
+    return SimulationResult(scene, history, particles, triangles, stress, converged, message, wall)
 
 
-def _history_row(scene, sim, step, t, dt, particles, outcome, cutbacks, start, step_start):
-    now = clock.perf_counter()
+class _OutputSeries:
+    """The three VTK series of a run: mesh, particle cloud, tool outline."""
+
+    def __init__(self, out, scene):
+        self.mesh = PVDWriter(out, scene.name)
+        self.cloud = PVDWriter(out, f"{scene.name}_particles")
+        self.tool = PVDWriter(out, f"{scene.name}_tool") if scene.tool is not None else None
+        self.tool_file = None
+        self.scene = scene
+
+    def write(self, step, t, particles, triangles, outcome):
+        areas = outcome.areas
+        alpha_e = to_elements(triangles, particles.state)[:, 5]
+        self.mesh.write(
+            step,
+            t,
+            particles.x,
+            triangles,
+            _point_data(particles, triangles, outcome.stress, areas),
+            _cell_data(outcome.stress, alpha_e),
+        )
+        in_mesh = np.zeros(len(particles), dtype=bool)
+        in_mesh[triangles] = True
+        pad = lambda a: np.column_stack([a, np.zeros(len(a))])  # noqa: E731
+        self.cloud.write_cells(
+            step,
+            t,
+            particles.x,
+            [("vertex", np.arange(len(particles))[:, None])],
+            {
+                "id": particles.ids.astype(float),
+                "displacement": pad(particles.displacement),
+                "velocity": pad(particles.v),
+                "eq_plastic_strain": particles.alpha,
+                "pressure": -particles.pressure,
+                "free": (~in_mesh).astype(float),
+            },
+        )
+        if self.tool is not None:
+            if self.tool_file is None:
+                v = self.scene.tool.vertices
+                loop = np.column_stack([np.arange(len(v)), np.roll(np.arange(len(v)), -1)])
+                self.tool_file = self.tool.write_cells(step, t, v, [("line", loop)], {})
+            else:
+                self.tool.add_existing(t, self.tool_file)
+
+
+def _history_row(scene, step, t, dt, particles, mesh, outcome, cutbacks, quality, n_inserted, n_relocated, times):
+    in_mesh = np.zeros(len(particles), dtype=bool)
+    in_mesh[mesh.triangles] = True
     row = {
         "step": step,
         "time": t,
         "dt": dt,
         "n_particles": len(particles),
-        "n_elements": len(sim.triangles),
+        "n_elements": len(mesh.triangles),
         "volume": float(np.sum(outcome.areas)),
         "newton_iterations": outcome.iterations,
         "cutbacks": cutbacks,
-        "step_wall_time": now - step_start,
-        "wall_time": now - start,
+        "n_free_particles": int(np.count_nonzero(~in_mesh[: len(in_mesh)])),
+        "n_dropped_elements": mesh.n_dropped,
+        "n_inserted": n_inserted,
+        "n_relocated": n_relocated,
+        "min_angle": quality,
+        "tool_force_x": float(outcome.tool_force[0]),
+        "tool_force_y": float(outcome.tool_force[1]),
+        "contact_particles": outcome.contact_particles,
+        "max_penetration": outcome.penetration,
+        "augmentations": outcome.augmentations,
     }
+    for phase in PHASES:
+        row[f"time_{phase}"] = float(times.get(phase, 0.0))
+    row["step_wall_time"] = row["wall_time"] = 0.0
     for name, (rx, ry) in outcome.reactions.items():
         row[f"reaction_{name}_x"] = float(rx)
         row[f"reaction_{name}_y"] = float(ry)
@@ -282,7 +513,7 @@ def _history_row(scene, sim, step, t, dt, particles, outcome, cutbacks, start, s
     return row
 
 
-def _write_summary(out, scene, history, particles, sim, converged, message, wall):
+def _write_summary(out, scene, history, particles, triangles, converged, message, wall):
     summary = {
         "scene": scene.name,
         "pfemkit_version": __version__,
@@ -294,7 +525,8 @@ def _write_summary(out, scene, history, particles, sim, converged, message, wall
         "message": message,
         "wall_time": wall,
         "n_particles": len(particles),
-        "n_elements": int(len(sim.triangles)),
+        "n_elements": int(len(triangles)),
+        "strategies": dict(scene.strategy_names),
         "final_time": float(history["time"][-1]) if len(history) else 0.0,
     }
     write_text(os.path.join(out, "summary.json"), json.dumps(summary, indent=2) + "\n")

@@ -54,3 +54,20 @@ class Particles:
     def updated(self, **changes):
         """A new cloud with some fields replaced."""
         return replace(self, **changes)
+
+    @property
+    def next_id(self):
+        """The id the next inserted particle gets."""
+        return int(self.ids.max()) + 1 if len(self.ids) else 0
+
+    def appended(self, *, X0, x, v, state, pressure):
+        """A new cloud with particles added at the end, with fresh ids."""
+        n = len(x)
+        return Particles(
+            ids=np.concatenate([self.ids, np.arange(self.next_id, self.next_id + n)]),
+            X0=np.concatenate([self.X0, X0]),
+            x=np.concatenate([self.x, x]),
+            v=np.concatenate([self.v, v]),
+            state=np.concatenate([self.state, state]),
+            pressure=np.concatenate([self.pressure, pressure]),
+        )

@@ -68,7 +68,9 @@ def mutate(change):
 
 CASES = {
     "unknown key": (lambda s: s["material"].update(colour="blue"), "material.colour"),
-    "unknown top-level key": (lambda s: s.update(tool={}), "tool"),
+    "unknown top-level key": (lambda s: s.update(workpiece={}), "workpiece"),
+    "tool without depth of cut": (lambda s: s.update(tool={"rake_angle": 5.0}), "tool.depth_of_cut"),
+    "unknown strategy": (lambda s: s.update(strategies={"boundary": "alpha-9"}), "strategies.boundary"),
     "nu >= 0.5": (lambda s: s["material"].update(nu=0.5), "material.nu"),
     "negative modulus": (lambda s: s["material"].update(E=-5.0), "material.E"),
     "missing material": (lambda s: s.pop("material"), "material"),

@@ -1,8 +1,8 @@
 """Finite-element formulations on P1 triangles (scikit-fem) and the Newton solver.
 
-A registry (a plain dict) maps ``formulation.kind`` to a factory
-``factory(reader, material) -> formulation``; built-ins use
-:func:`register_formulation` like any extension.
+The registry :data:`pfemkit.plugins.FORMULATIONS` maps ``formulation.kind``
+to a factory ``factory(reader, material) -> formulation``; built-ins are
+declared in the ``pfemkit.formulations`` entry-point group like any extension.
 """
 
 from .displacement import DisplacementFormulation
@@ -10,32 +10,37 @@ from .mixed_up import MixedUPFormulation
 from .nodal_pressure import NodalPressureFormulation
 
 DEFAULT_FORMULATION = "mixed-up"
-_FORMULATIONS = {}
+from ..plugins import FORMULATIONS
 
 
 def register_formulation(name, factory):
-    """Register ``factory(reader, material) -> formulation`` under ``name``."""
-    if not callable(factory):
-        raise TypeError(f"formulation factory for {name!r} is not callable")
-    _FORMULATIONS[name] = factory
+    """Register ``factory(reader, material) -> formulation`` under ``name`` at run time."""
+    FORMULATIONS.register(name, factory)
 
 
 def formulation_factory(name):
     """The factory registered under ``name``."""
-    return _FORMULATIONS[name]
+    return FORMULATIONS.load(name)
 
 
 def formulation_names():
     """Registered formulation names, sorted."""
-    return sorted(_FORMULATIONS)
+    return FORMULATIONS.names()
 
 
-register_formulation("displacement", lambda reader, material: DisplacementFormulation())
-register_formulation("nodal-pressure", lambda reader, material: NodalPressureFormulation())
-register_formulation(
-    "mixed-up",
-    lambda reader, material: MixedUPFormulation(reader.number("stabilization", gt=0.0, default=1.0)),
-)
+def displacement_from_scene(reader, material):
+    """Plain P1 displacement formulation (locks for isochoric flow)."""
+    return DisplacementFormulation()
+
+
+def nodal_pressure_from_scene(reader, material):
+    """Averaged nodal pressure formulation."""
+    return NodalPressureFormulation()
+
+
+def mixed_up_from_scene(reader, material):
+    """P1-P1 mixed u-p formulation with pressure-projection stabilization."""
+    return MixedUPFormulation(reader.number("stabilization", gt=0.0, default=1.0))
 
 __all__ = [
     "DEFAULT_FORMULATION",

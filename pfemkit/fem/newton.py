@@ -115,15 +115,26 @@ def solve(problem, z0, options):
 
 
 def _line_search(problem, z, dz, rnorm, options):
-    """Take the full Newton step, halving it only while the trial is inadmissible.
+    """Choose the step length along the Newton direction ``dz``.
 
-    The residual norm is not used as a merit function: for nearly
-    incompressible solids a good Newton step can raise ``|R|`` by orders of
-    magnitude (the ``kappa det(grad du)`` term) before quadratic convergence
-    sets in, and a monotone backtracking would crawl. Genuine divergence is
-    caught by the iteration limit and handled by cutting the step.
+    ``admissible``: take the full step, halving it only while the trial is
+    inadmissible (inverted element, NaN). The residual norm is not used as
+    a merit function: for nearly incompressible solids a good Newton step can
+    raise ``|R|`` by orders of magnitude (the ``kappa det(grad du)`` term)
+    before quadratic convergence sets in, and a monotone backtracking would
+    crawl. Genuine divergence is caught by the iteration limit and handled by
+    cutting the step.
+
+    ``residual``: halve (up to 10 times) until ``|R|`` decreases; if no
+    length decreases it, take the admissible one with the smallest ``|R|``.
+    Contact with plastic flow needs this: an active-set change can throw the
+    full step far off, and the admissible rule then cycles.
+
+    ``none``: always the full step.
     """
-    steps = [1.0] + ([0.5**k for k in range(1, 11)] if options.line_search else [])
+    kind = options.line_search
+    steps = [1.0] + ([0.5**k for k in range(1, 11)] if kind != "none" else [])
+    best = None
     for s in steps:
         trial = z + s * dz
         try:
@@ -132,8 +143,15 @@ def _line_search(problem, z, dz, rnorm, options):
             log.debug("line search s=%.3g inadmissible: %s", s, exc)
             continue
         R, rn = _norm(problem, ev, trial)
-        if np.isfinite(rn):
+        if not np.isfinite(rn):
+            continue
+        if kind != "residual" or rn < rnorm:
             if s < 1.0:
                 log.debug("line search accepted s=%.3g", s)
             return trial, ev, R, rn, s
+        if best is None or rn < best[3]:
+            best = (trial, ev, R, rn, s)
+    if best is not None:
+        log.debug("line search: no length decreases |R|; taking s=%.3g", best[4])
+        return best
     return z, None, None, np.inf, 0.0

@@ -11,10 +11,12 @@ class StepProblem:
 
     ``dead`` is the vector of dead nodal forces at the end of the step;
     ``pressures`` a list of ``(edges, magnitude)`` follower loads acting on
-    the deformed configuration ``x_n + du``.
+    the deformed configuration ``x_n + du``; ``contact`` a
+    :class:`~pfemkit.strategies.ContactStep` (or ``None``) whose forces
+    depend on the current positions too.
     """
 
-    def __init__(self, system, x_n, fixed_dofs, fixed_values, dead, pressures, length, force_floor):
+    def __init__(self, system, x_n, fixed_dofs, fixed_values, dead, pressures, length, force_floor, contact=None):
         self.system = system
         self.x_n = x_n
         self.n_u = system.n_u
@@ -27,6 +29,7 @@ class StepProblem:
         self.free = np.flatnonzero(mask)
         self.dead = dead
         self.pressures = pressures
+        self.contact = contact
         self._loads = None
 
     def start(self, guess):
@@ -47,8 +50,12 @@ class StepProblem:
         f = np.zeros(self.system.n_dofs)
         f[: self.n_u] = self.dead
         triplets = []
+        x = self.x_n + z[: self.n_u].reshape(-1, 2)
+        if self.contact is not None:
+            fc, t = self.contact.forces(x)
+            f[: self.n_u] += fc
+            triplets.append(t)
         if self.pressures:
-            x = self.x_n + z[: self.n_u].reshape(-1, 2)
             for edges, magnitude in self.pressures:
                 fp, t = follower_pressure(x, edges, magnitude, n)
                 f[: self.n_u] += fp
@@ -64,8 +71,14 @@ class StepProblem:
         f_ext, _ = self._external(z)
         return ev.force - f_ext
 
+    def contact_force(self, z):
+        """Contact forces ``(2n,)`` on the particles at ``z`` (zeros without contact)."""
+        if self.contact is None:
+            return np.zeros(self.n_u)
+        return self.contact.forces(self.x_n + z[: self.n_u].reshape(-1, 2))[0]
+
     def jacobian(self, ev, z):
-        """Tangent of the residual, including the follower-load stiffness."""
+        """Tangent of the residual, including the follower-load and contact stiffness."""
         _, triplets = self._external(z)
         K = ev.tangent
         if triplets:

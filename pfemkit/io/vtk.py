@@ -3,6 +3,11 @@
 ParaView and pyvista open the ``.pvd`` as a time series; the mesh may change
 from one file to the next. Both the ``.vtu`` files and the ``.pvd`` index are
 written atomically, so the series on disk is valid after every step.
+
+A run writes three series: ``<name>.pvd`` (the FE mesh with point and
+cell fields), ``<name>_particles.pvd`` (the particle cloud as vertex cells,
+free particles included) and, with a tool, ``<name>_tool.pvd`` (its outline
+as line cells; the tool is fixed, so every entry points to one file).
 """
 
 import os
@@ -26,16 +31,25 @@ class PVDWriter:
         return self
 
     def write(self, step, time, points, triangles, point_data, cell_data):
-        """Write the mesh of ``step`` at ``time`` and add it to the collection."""
+        """Write the triangle mesh of ``step`` at ``time`` and add it to the collection."""
+        return self.write_cells(step, time, points, [("triangle", triangles)], point_data, cell_data)
+
+    def add_existing(self, time, filename):
+        """List an already written file (relative to the directory) at ``time``."""
+        self.entries.append((float(time), filename))
+        self._write_index()
+
+    def write_cells(self, step, time, points, cells, point_data, cell_data=None):
+        """Write ``cells`` (meshio ``[(type, array)]``) at ``time``; return the file name."""
         import meshio
 
         filename = f"{self.name}_{step:06d}.vtu"
         pts3 = np.column_stack([points, np.zeros(len(points))])
         mesh = meshio.Mesh(
             pts3,
-            [("triangle", np.asarray(triangles, dtype=np.int64))],
+            [(kind, np.asarray(c, dtype=np.int64)) for kind, c in cells],
             point_data={k: np.asarray(v, dtype=float) for k, v in point_data.items()},
-            cell_data={k: [np.asarray(v, dtype=float)] for k, v in cell_data.items()},
+            cell_data={k: [np.asarray(v, dtype=float)] for k, v in (cell_data or {}).items()},
         )
         target = os.path.join(self.directory, filename)
         tmp = temporary_beside(target)
@@ -47,7 +61,7 @@ class PVDWriter:
                 os.unlink(tmp)
         self.entries.append((float(time), filename))
         self._write_index()
-        return target
+        return filename
 
     def _write_index(self):
         lines = ['<?xml version="1.0"?>', '<VTKFile type="Collection" version="0.1">', "  <Collection>"]

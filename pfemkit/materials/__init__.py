@@ -1,6 +1,6 @@
-"""Constitutive models. A registry (a plain dict) maps the scene's
-``material.model`` name to a factory; built-ins register the same way a third
-party would, through :func:`register_material`.
+"""Constitutive models. The registry :data:`pfemkit.plugins.MATERIALS` maps the
+scene's ``material.model`` name to a factory; built-ins are declared in the
+``pfemkit.materials`` entry-point group exactly as a third party's would be.
 
 A factory receives a :class:`pfemkit.scene.reader.TableReader` on the
 ``[material]`` table and returns a material object with ``bulk_modulus``,
@@ -11,24 +11,22 @@ from .j2 import J2Plasticity
 from .neo_hookean import NeoHookean
 from .state import MaterialState
 
-_MATERIALS = {}
+from ..plugins import MATERIALS
 
 
 def register_material(name, factory):
-    """Register ``factory(reader) -> material`` under ``name``."""
-    if not callable(factory):
-        raise TypeError(f"material factory for {name!r} is not callable")
-    _MATERIALS[name] = factory
+    """Register ``factory(reader) -> material`` under ``name`` at run time."""
+    MATERIALS.register(name, factory)
 
 
 def material_factory(name):
     """The factory registered under ``name`` (``KeyError`` if there is none)."""
-    return _MATERIALS[name]
+    return MATERIALS.load(name)
 
 
 def material_names():
     """Registered model names, sorted."""
-    return sorted(_MATERIALS)
+    return MATERIALS.names()
 
 
 def _elastic_moduli(reader):
@@ -47,12 +45,14 @@ def _elastic_moduli(reader):
     reader.fail("missing elastic constants: give E and nu, or bulk_modulus and shear_modulus")
 
 
-def _neo_hookean(reader):
+def neo_hookean_from_scene(reader):
+    """Neo-Hookean material from a ``[material]`` table."""
     bulk, shear = _elastic_moduli(reader)
     return NeoHookean(bulk, shear)
 
 
-def _j2(reader):
+def j2_from_scene(reader):
+    """J2 plasticity from a ``[material]`` table."""
     bulk, shear = _elastic_moduli(reader)
     yield_stress = reader.number("yield_stress", gt=0.0)
     hardening = reader.number("hardening_modulus", ge=0.0, default=0.0)
@@ -64,9 +64,6 @@ def _j2(reader):
         reader.fail("saturation_stress and saturation_exponent go together")
     return J2Plasticity(bulk, shear, yield_stress, hardening, sat, delta)
 
-
-register_material("neo-hookean", _neo_hookean)
-register_material("j2", _j2)
 
 __all__ = [
     "J2Plasticity",

@@ -8,6 +8,7 @@ polygon, and selectors that match no particle all raise
 
 import os
 import re
+from dataclasses import replace
 
 import numpy as np
 
@@ -32,6 +33,7 @@ from .model import (
     TimeSpec,
 )
 from .overrides import apply_overrides
+from .pfem import read_strategies, read_tool
 from .reader import TableReader, check_number, check_vector
 
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_-]*$")
@@ -88,8 +90,28 @@ def _build(data, base_dir):
     probes = tuple(_probe(r, domain) for r in root.tables("probe"))
     output = _output(root.table("output", default={}))
     solver = _solver(root.table("solver", default={}))
+    tool = read_tool(root.table("tool"), domain) if root.has("tool") else None
+    strategies, contact, names = read_strategies(root.table("strategies", default={}), tool is not None)
+    if solver.line_search == "auto":
+        # contact needs a decreasing residual; nearly incompressible bulk must not be held to one
+        solver = replace(solver, line_search="residual" if contact is not None else "admissible")
     root.done()
-    return Scene(name, material, formulation, domain, boundaries, probes, time, output, solver, data)
+    return Scene(
+        name,
+        material,
+        formulation,
+        domain,
+        boundaries,
+        probes,
+        time,
+        output,
+        solver,
+        data,
+        strategies=strategies,
+        tool=tool,
+        contact=contact,
+        strategy_names=names,
+    )
 
 
 def _material(reader):
@@ -308,13 +330,27 @@ def _output(reader):
     return OutputSpec(every, vtk)
 
 
+LINE_SEARCHES = ("auto", "admissible", "residual", "none")
+
+
+def _line_search(reader, default):
+    value = reader.raw("line_search", default=default)
+    if value is True:
+        return default
+    if value is False:
+        return "none"
+    if value not in LINE_SEARCHES:
+        reader.fail_key("line_search", f"must be one of {', '.join(LINE_SEARCHES)} (or true/false), got {value!r}")
+    return value
+
+
 def _solver(reader):
     d = SolverOptions()
     opts = SolverOptions(
         max_iterations=reader.integer("max_iterations", ge=1, le=1000, default=d.max_iterations),
         residual_tolerance=reader.number("residual_tolerance", gt=0.0, lt=1.0, default=d.residual_tolerance),
         increment_tolerance=reader.number("increment_tolerance", gt=0.0, lt=1.0, default=d.increment_tolerance),
-        line_search=reader.boolean("line_search", default=d.line_search),
+        line_search=_line_search(reader, d.line_search),
         max_cutbacks=reader.integer("max_cutbacks", ge=0, le=30, default=d.max_cutbacks),
     )
     reader.done()

@@ -123,7 +123,7 @@ class SolverOptions:
     max_iterations: int = 25
     residual_tolerance: float = 1e-9
     increment_tolerance: float = 1e-10
-    line_search: bool = True
+    line_search: str = "auto"  # "auto" | "admissible" | "residual" | "none"; auto is resolved at load
     max_cutbacks: int = 6
 
 
@@ -136,8 +136,27 @@ class OutputSpec:
 
 
 @dataclass(frozen=True)
+class Strategies:
+    """The PFEM loop's strategy objects named by the scene's ``[strategies]`` table.
+
+    ``refine`` is ``None`` when the scene names none (plain PFEM).
+    """
+
+    boundary: object
+    remesh: object
+    refine: object = None
+
+
+@dataclass(frozen=True)
 class Scene:
-    """A fully validated simulation set-up."""
+    """A fully validated simulation set-up.
+
+    ``strategies`` is ``None`` for a plain updated-Lagrangian run on the
+    initial mesh (no boundary detection or remeshing); ``tool`` is ``None``
+    without a ``[tool]`` table, and then ``contact`` (the contact model) is
+    ``None`` too. ``strategy_names`` maps each strategy key to
+    ``"name (distribution)"``, for the record.
+    """
 
     name: str
     material: object
@@ -149,3 +168,7 @@ class Scene:
     output: OutputSpec
     solver: SolverOptions
     source: dict = field(compare=False, repr=False)
+    strategies: Strategies | None = None
+    tool: object = None
+    contact: object = None
+    strategy_names: dict = field(default_factory=dict, compare=False)

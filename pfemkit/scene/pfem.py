@@ -1,0 +1,101 @@
+"""The PFEM parts of a scene: the ``[strategies]`` and ``[tool]`` tables."""
+
+import numpy as np
+
+from .. import strategies as strat
+from ..geometry import first_self_intersection, signed_area
+from ..tool import RigidTool
+from .model import Strategies
+
+DEFAULT_REMESHER = "delaunay"
+DEFAULT_CONTACT = "node-to-surface"
+
+
+def _described(key, spec):
+    registry = strat.REGISTRIES[key]
+    name = spec if isinstance(spec, str) else spec.get("kind")
+    entry = next(e for e in registry.entries() if e.name == name)
+    return f"{name} ({entry.distribution})"
+
+
+def read_strategies(reader, has_tool):
+    """``(Strategies | None, contact model | None, names)`` from the ``[strategies]`` table."""
+    specs = {}
+    for key in ("boundary", "remesh", "refine", "contact"):
+        if reader.has(key):
+            specs[key] = reader.raw(key)
+    reader.done()
+    if "contact" in specs and not has_tool:
+        reader.fail_key("contact", "a contact model needs a [tool] table")
+    if has_tool and "contact" not in specs:
+        specs["contact"] = DEFAULT_CONTACT
+    built = {k: strat.build_strategy(k, v, reader.key_path(k)) for k, v in specs.items()}
+    names = {k: _described(k, v) for k, v in specs.items()}
+    contact = built.pop("contact", None)
+    if "boundary" not in built:
+        for key in ("remesh", "refine"):
+            if key in built:
+                reader.fail_key(key, "needs a boundary detector: add strategies.boundary (e.g. 'alpha-2')")
+        return None, contact, names
+    if "remesh" not in built:
+        built["remesh"] = strat.build_strategy("remesh", DEFAULT_REMESHER, reader.key_path("remesh"))
+        names["remesh"] = _described("remesh", DEFAULT_REMESHER)
+    return Strategies(built["boundary"], built["remesh"], built.get("refine")), contact, names
+
+
+def read_tool(reader, domain):
+    """The rigid tool of the ``[tool]`` table, checked against the initial particles."""
+    if reader.has("polygon"):
+        vertices = reader.points("polygon", min_count=3)
+        for key in ("rake_angle", "clearance_angle", "edge_radius", "depth_of_cut", "edge_x", "height"):
+            if reader.has(key):
+                reader.fail_key(key, "does not apply to a polygon tool")
+        if abs(signed_area(vertices)) <= 1e-12 * np.ptp(np.asarray(vertices), axis=0).max() ** 2:
+            reader.fail_key("polygon", "is degenerate (zero area)")
+        if first_self_intersection(vertices) is not None:
+            reader.fail_key("polygon", "is self-intersecting")
+        v = np.asarray(vertices, dtype=float)
+        if signed_area(vertices) < 0:
+            v = v[::-1]
+        try:
+            tool = RigidTool(v, rake_angle=None, clearance_angle=None, edge_radius=0.0, depth_of_cut=None)
+        except ValueError as exc:
+            reader.fail_key("polygon", str(exc))
+    else:
+        top = float(domain.points[:, 1].max())
+        depth = reader.number("depth_of_cut", gt=0.0)
+        height_span = float(np.ptp(domain.points[:, 1]))
+        if depth >= height_span:
+            reader.fail_key("depth_of_cut", f"{depth:g} is not less than the workpiece height {height_span:g}")
+        rake = reader.number("rake_angle", gt=-60.0, lt=80.0)
+        clearance = reader.number("clearance_angle", ge=0.0, lt=60.0)
+        radius = reader.number("edge_radius", ge=0.0, default=0.0)
+        height = reader.number("height", gt=0.0, default=6.0 * depth)
+        flank = reader.number("flank_length", gt=0.0, default=3.0 * depth)
+        segments = reader.integer("arc_segments", ge=1, le=200, default=8)
+        edge_x = reader.number("edge_x")
+        if radius >= min(height, flank):
+            reader.fail_key("edge_radius", f"{radius:g} must be smaller than the rake height and the flank length")
+        try:
+            tool = RigidTool.from_geometry(
+                rake_angle=rake,
+                clearance_angle=clearance,
+                edge_radius=radius,
+                depth_of_cut=depth,
+                edge_x=edge_x,
+                top=top,
+                height=height,
+                flank_length=flank,
+                arc_segments=segments,
+            )
+        except ValueError as exc:
+            reader.fail(str(exc))
+    reader.done()
+    inside = np.flatnonzero(tool.contains(domain.points))
+    if len(inside):
+        p = domain.points[inside[0]]
+        reader.fail(
+            f"the tool starts inside the workpiece: {len(inside)} particles are inside it "
+            f"(the first at [{p[0]:g}, {p[1]:g}]); move it clear of the material"
+        )
+    return tool

@@ -1,0 +1,35 @@
+"""Alpha shape 1 (paper §2.1): circles of radius ``alpha * h_min``.
+
+The paper: two particles form a boundary segment when a circle of radius
+``R = alpha h_min`` through both is empty. As in the PFEM literature the
+body those segments enclose is taken as the union of the Delaunay triangles
+whose (empty) circumcircle has radius at most ``R``, the alpha complex;
+pairs that pass the circle test but bound no such triangle enclose no
+material and are not part of the shape. ``h_min`` is the smallest particle distance of the *initial*
+cloud, measured once at the first step and kept (paper §2.1, after the
+PFEM literature), because particles that come close during cutting would
+otherwise drive it to zero.
+"""
+
+import math
+
+from .base import BoundaryDetector, Shape
+from .delaunay import circumradii, delaunay
+
+
+class AlphaShape1(BoundaryDetector):
+    """Keep the Delaunay triangles with circumradius ``<= alpha * h_min`` (registered as ``alpha-1``).
+
+    ``alpha``: the paper's 1.1 to 1.5 for uniform clouds; default 1.3.
+    """
+
+    def __init__(self, *, alpha=1.3):
+        if not (isinstance(alpha, (int, float)) and math.isfinite(alpha) and alpha > 0):
+            raise ValueError(f"alpha must be a positive number, got {alpha!r}")
+        self.alpha = float(alpha)
+
+    def detect(self, points, scale):
+        """Shape of ``points`` with the first step's ``scale.h_min``."""
+        tris = delaunay(points)
+        keep = circumradii(points, tris) <= self.alpha * scale.h_min
+        return Shape(tris[keep])

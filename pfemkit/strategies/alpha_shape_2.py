@@ -1,0 +1,49 @@
+"""Alpha shape 2 (paper §2.1, eq. 1): a local distortion index per element.
+
+Triangulate the particles (Delaunay), then for every element ``e`` let
+``h_e`` be its shortest edge and ``r_e`` its circumradius; for every
+particle ``n`` let ``h_n`` be the mean ``h_e`` of the elements around it;
+``h_ave`` is the mean ``h_n`` over the three particles of ``e``. The
+element is dropped when ``alpha_e = r_e / h_ave > alpha``. The measure is
+local, so the cloud need not stay uniform. All Delaunay elements, the
+ones later dropped included, enter ``h_n``, as in the paper.
+"""
+
+import math
+
+import numpy as np
+
+from .base import BoundaryDetector, Shape
+from .delaunay import circumradii, delaunay, shortest_edges
+
+
+def distortion_indices(points, triangles):
+    """``alpha_e = r_e / h_ave`` of every triangle (eq. 1)."""
+    h_e = shortest_edges(points, triangles)
+    n = len(points)
+    total = np.bincount(triangles.ravel(), weights=np.repeat(h_e, 3), minlength=n)
+    count = np.bincount(triangles.ravel(), minlength=n)
+    h_n = np.divide(total, count, out=np.zeros(n), where=count > 0)
+    h_ave = h_n[triangles].mean(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(h_ave > 0, circumradii(points, triangles) / h_ave, np.inf)
+
+
+class AlphaShape2(BoundaryDetector):
+    """Drop Delaunay elements with ``alpha_e > alpha`` (registered as ``alpha-2``).
+
+    ``alpha`` default 1.3: a right isosceles element of a square grid has
+    ``alpha_e = 0.71``, an equilateral one 0.58; slivers on a concave
+    boundary or across a gap have several.
+    """
+
+    def __init__(self, *, alpha=1.3):
+        if not (isinstance(alpha, (int, float)) and math.isfinite(alpha) and alpha > 0):
+            raise ValueError(f"alpha must be a positive number, got {alpha!r}")
+        self.alpha = float(alpha)
+
+    def detect(self, points, scale):
+        """Shape of ``points``; ``scale`` is not used (the index is local)."""
+        tris = delaunay(points)
+        keep = distortion_indices(points, tris) <= self.alpha
+        return Shape(tris[keep])

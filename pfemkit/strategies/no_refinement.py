@@ -1,0 +1,14 @@
+"""The ``none`` refiner: plain PFEM, a fixed number of particles."""
+
+from .base import Refiner
+
+
+class NoRefinement(Refiner):
+    """Return the cloud unchanged (registered as ``none``)."""
+
+    def __init__(self):
+        pass
+
+    def refine(self, particles, mesh):
+        """``(particles, 0)``."""
+        return particles, 0

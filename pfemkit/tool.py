@@ -1,0 +1,163 @@
+"""The rigid cutting tool: a fixed convex polygon with a rounded cutting edge.
+
+Geometry (angles in degrees, lengths in the scene's unit). The material
+arrives from the left (-x) and the chip flows up the rake face. From the
+sharp tip ``P`` the rake face leaves along ``(sin g, cos g)`` (``g`` the
+rake angle: positive leans the face away from the chip) and the flank face
+along ``(cos c, sin c)`` (``c`` the clearance angle). The wedge angle is
+``90 - g - c`` and must be positive. An edge radius ``r > 0`` replaces the
+tip by a circular arc tangent to both faces, discretised into
+``arc_segments`` straight pieces (plus a vertex at the arc's lowest point). The tool is placed by its *lowest point*:
+at height ``top - depth_of_cut`` (``top`` the workpiece's highest initial
+particle) and at abscissa ``edge_x``. ``height`` is the length of the rake
+face above the lowest point and ``flank_length`` that of the flank.
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Closest:
+    """Closest points on the tool outline of a set of query points."""
+
+    signed_distance: np.ndarray  # > 0 outside the tool, < 0 inside
+    point: np.ndarray  # (n, 2)
+    normal: np.ndarray  # (n, 2), unit, pointing out of the tool
+
+
+class RigidTool:
+    """A fixed convex polygon (counter-clockwise ``vertices (V, 2)``)."""
+
+    def __init__(self, vertices, *, rake_angle, clearance_angle, edge_radius, depth_of_cut):
+        v = np.asarray(vertices, dtype=float)
+        self.vertices = v
+        self.rake_angle = rake_angle
+        self.clearance_angle = clearance_angle
+        self.edge_radius = edge_radius
+        self.depth_of_cut = depth_of_cut
+        self._a = v
+        self._d = np.roll(v, -1, axis=0) - v
+        length = np.linalg.norm(self._d, axis=1)
+        self._normal = np.column_stack([self._d[:, 1], -self._d[:, 0]]) / length[:, None]
+        if np.any(length <= 0):
+            raise ValueError("tool outline has a zero-length edge")
+        cross = self._d[:, 0] * np.roll(self._d, -1, axis=0)[:, 1] - self._d[:, 1] * np.roll(self._d, -1, axis=0)[:, 0]
+        if np.any(cross < -1e-12 * length.max() ** 2):
+            raise ValueError("tool outline is not convex and counter-clockwise")
+
+    @classmethod
+    def from_geometry(
+        cls,
+        *,
+        rake_angle,
+        clearance_angle,
+        edge_radius,
+        depth_of_cut,
+        edge_x,
+        top,
+        height,
+        flank_length,
+        arc_segments=8,
+    ):
+        """Build the tool from its angles, edge radius and placement (see the module docstring)."""
+        g, c = math.radians(rake_angle), math.radians(clearance_angle)
+        wedge = math.pi / 2 - g - c
+        if wedge <= math.radians(5.0):
+            raise ValueError(f"rake {rake_angle:g} + clearance {clearance_angle:g} leave a wedge under 5 degrees")
+        d_rake = np.array([math.sin(g), math.cos(g)])
+        d_flank = np.array([math.cos(c), math.sin(c)])
+        tip = np.zeros(2)
+        if edge_radius > 0:
+            bis = (d_rake + d_flank) / np.linalg.norm(d_rake + d_flank)
+            centre = tip + edge_radius / math.sin(wedge / 2) * bis
+            t_r = tip + edge_radius / math.tan(wedge / 2) * d_rake
+            t_f = tip + edge_radius / math.tan(wedge / 2) * d_flank
+            a0 = math.atan2(*(t_r - centre)[::-1])
+            a1 = math.atan2(*(t_f - centre)[::-1])
+            while a1 <= a0:
+                a1 += 2 * math.pi
+            angles = np.linspace(a0, a1, arc_segments + 1)
+            if a0 < 1.5 * math.pi < a1:  # the arc's lowest point is a vertex: the tool is placed by it
+                angles = np.union1d(angles, [1.5 * math.pi])
+            arc = centre + edge_radius * np.column_stack([np.cos(angles), np.sin(angles)])
+        else:
+            arc = tip[None, :]
+        lowest = arc[np.argmin(arc[:, 1])]
+        rake_top = tip + (height + (lowest[1] - tip[1])) / math.cos(g) * d_rake
+        flank_end = tip + flank_length * d_flank
+        corner = np.array([max(flank_end[0], rake_top[0]), rake_top[1]])
+        outline = [rake_top, *arc, flank_end]
+        if np.linalg.norm(corner - flank_end) > 0 and np.linalg.norm(corner - rake_top) > 0:
+            outline.append(corner)
+        vertices = np.array(outline) - lowest + np.array([edge_x, top - depth_of_cut])
+        return cls(
+            vertices,
+            rake_angle=rake_angle,
+            clearance_angle=clearance_angle,
+            edge_radius=edge_radius,
+            depth_of_cut=depth_of_cut,
+        )
+
+    @property
+    def lowest_point(self):
+        """The tool's lowest point (on the cutting edge)."""
+        return self.vertices[np.argmin(self.vertices[:, 1])]
+
+    def closest(self, points):
+        """Signed distance, closest point and outward normal for ``points (n, 2)``."""
+        p = np.asarray(points, dtype=float)
+        rel = p[:, None, :] - self._a[None, :, :]  # (n, S, 2)
+        t = np.clip(np.einsum("nsk,sk->ns", rel, self._d) / np.einsum("sk,sk->s", self._d, self._d), 0.0, 1.0)
+        foot = self._a[None] + t[..., None] * self._d[None]
+        gap = p[:, None, :] - foot
+        dist = np.linalg.norm(gap, axis=2)
+        k = np.argmin(dist, axis=1)
+        rows = np.arange(len(p))
+        d = dist[rows, k]
+        inside = self.contains(p)
+        face = self._normal[k]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            direction = gap[rows, k] / d[:, None]
+        direction = np.where(inside[:, None], -direction, direction)
+        # on a face (or exactly on the outline) the face normal is the exact gradient of the distance
+        on_face = (t[rows, k] > 0.0) & (t[rows, k] < 1.0) | (d <= 1e-14 * self.size)
+        normal = np.where(on_face[:, None], face, direction)
+        return Closest(np.where(inside, -d, d), foot[rows, k], normal)
+
+    def pushed_out(self, points, clearance=0.0):
+        """``points`` with those inside the tool moved onto its outline (plus ``clearance`` outward)."""
+        p = np.array(points, dtype=float)
+        inside = self.contains(p)
+        if np.any(inside):
+            near = self.closest(p[inside])
+            p[inside] = near.point + clearance * near.normal
+        return p
+
+    def contains(self, points):
+        """Whether each point lies strictly inside the tool."""
+        p = np.asarray(points, dtype=float)
+        side = np.einsum("nsk,sk->ns", p[:, None, :] - self._a[None], self._normal)
+        return np.all(side < 0.0, axis=1)
+
+    @property
+    def size(self):
+        """Diagonal of the tool's bounding box."""
+        return float(np.linalg.norm(np.ptp(self.vertices, axis=0)))
+
+    def overlapping_elements(self, points, triangles, tolerance):
+        """Mask of the paper's bad elements (§2.2).
+
+        An element is bad when at least two of its nodes lie on the tool
+        boundary (within ``tolerance`` of it, or inside) and its centroid
+        lies inside the tool.
+        """
+        if len(triangles) == 0:
+            return np.zeros(0, dtype=bool)
+        used = np.unique(triangles)
+        on = np.zeros(len(points), dtype=bool)
+        on[used] = self.closest(points[used]).signed_distance <= tolerance
+        centroid_in = self.contains(points[triangles].mean(axis=1))
+        return (on[triangles].sum(axis=1) >= 2) & centroid_in

@@ -1,0 +1,103 @@
+"""Orthogonal cutting end to end: equilibrium, output series, chip formation."""
+
+import json
+import os
+
+import numpy as np
+import pytest
+
+import pfemkit
+
+HERE = os.path.dirname(__file__)
+EXAMPLES = os.path.join(HERE, "..", "examples")
+SHORT = ["time.steps=25", "time.t_end=0.25"]  # 0.2 mm of cut after first contact
+
+
+def example(name):
+    return os.path.join(EXAMPLES, name)
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("cut")
+    scene = pfemkit.load_scene(example("cutting_pfem_alpha2.toml"), SHORT)
+    return pfemkit.simulate(scene, out=out), out
+
+
+def test_tool_force_balances_the_driven_boundary(short_run):
+    result, _ = short_run
+    assert result.converged
+    h = result.history
+    force = np.column_stack([h["tool_force_x"], h["tool_force_y"]])
+    reaction = np.column_stack([h["reaction_base_x"], h["reaction_base_y"]])
+    loaded = np.linalg.norm(force, axis=1) > 1.0
+    assert loaded.sum() >= 15  # contact from t = 0.05 on
+    # reaction = force the support exerts on the workpiece = minus the force the workpiece exerts on it
+    err = np.linalg.norm(force - reaction, axis=1)[loaded] / np.linalg.norm(force, axis=1)[loaded]
+    assert err.max() < 0.01
+    assert np.all(h["tool_force_x"][loaded] > 0)  # the cutting force points along the cutting direction
+
+
+def test_history_has_the_pfem_columns(short_run):
+    result, out = short_run
+    h = result.history
+    for col in (
+        "tool_force_x",
+        "tool_force_y",
+        "min_angle",
+        "n_free_particles",
+        "time_detect",
+        "time_remesh",
+        "time_solve",
+        "time_transfer",
+        "time_refine",
+    ):
+        assert col in h.columns
+    assert np.all(h["n_particles"] == 560)  # plain PFEM: particles neither added nor lost
+    assert np.all((h["min_angle"] > 0) & (h["min_angle"] <= 60.0))
+    assert np.all(h["time_detect"] > 0) and np.all(h["time_solve"] > 0)
+    # the particle cloud covers the volume: 4.95 up to elastic compression and boundary changes
+    assert np.all(np.abs(h["volume"] - 4.95) < 0.01 * 4.95)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["strategies"]["boundary"] == "alpha-2 (pfemkit)"
+    assert summary["strategies"]["contact"] == "node-to-surface (pfemkit)"
+
+
+def test_vtk_series_show_mesh_particles_and_tool(short_run):
+    pv = pytest.importorskip("pyvista")
+    result, out = short_run
+    name = result.scene.name
+    mesh = pv.get_reader(str(out / f"{name}.pvd"))
+    cloud = pv.get_reader(str(out / f"{name}_particles.pvd"))
+    tool = pv.get_reader(str(out / f"{name}_tool.pvd"))
+    assert len(mesh.time_values) == len(cloud.time_values) == len(tool.time_values) == 5
+    mesh.set_active_time_value(mesh.time_values[-1])
+    m = mesh.read()[0]
+    for field in ("sigma_xx", "von_mises", "eq_plastic_strain", "displacement"):
+        assert field in m.point_data
+    assert m.n_cells == result.history["n_elements"][-1]
+    cloud.set_active_time_value(cloud.time_values[-1])
+    c = cloud.read()[0]
+    assert c.n_points == 560 and "free" in c.point_data
+    np.testing.assert_allclose(c.points[:, :2], result.particles.x)
+    t = tool.read()[0]
+    np.testing.assert_allclose(t.points[:, :2], result.scene.tool.vertices)
+    assert t.n_cells == len(result.scene.tool.vertices)  # closed outline
+
+
+@pytest.mark.slow
+def test_example_forms_a_chip(tmp_path):
+    """The README's main job: alpha-1 PFEM cuts 1.4 mm (> 3 x depth) and the chip rises above the top."""
+    scene = pfemkit.load_scene(example("cutting_pfem_alpha1.toml"))
+    result = pfemkit.simulate(scene, out=tmp_path, progress=None)
+    assert result.converged
+    depth = scene.tool.depth_of_cut
+    top = scene.domain.points[:, 1].max()
+    h = result.history
+    first_contact = h["time"][np.argmax(h["tool_force_x"] > 1.0)]
+    cut_length = h["time"][-1] - first_contact  # base velocity 1 mm/s
+    assert cut_length >= 3 * depth
+    # the chip: material in front of the rake face risen above the original surface by the depth of cut
+    x = result.particles.x
+    assert x[:, 1].max() - top >= depth
+    assert np.all(h["n_particles"] == len(scene.domain.points))

@@ -1,0 +1,123 @@
+"""Strategies through entry points: built-ins, a separately installed plugin, a broken one."""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+import pfemkit
+from pfemkit.plugins import PluginError
+from pfemkit.strategies import REGISTRIES
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+SCENE = os.path.join(ROOT, "examples", "cutting_pfem_alpha2.toml")
+SHORT = ["--set", "time.steps=12", "--set", "time.t_end=0.12"]
+
+
+def test_builtins_come_from_pfemkits_entry_points():
+    provided = {key: {e.name: e.distribution for e in reg.entries()} for key, reg in REGISTRIES.items()}
+    assert provided["boundary"]["alpha-1"] == provided["boundary"]["alpha-2"] == "pfemkit"
+    assert provided["remesh"]["delaunay"] == "pfemkit"
+    assert provided["refine"]["none"] == "pfemkit"
+    assert provided["contact"]["node-to-surface"] == "pfemkit"
+
+
+def test_runtime_registration_is_validated():
+    with pytest.raises(PluginError, match="not a subclass"):
+        REGISTRIES["refine"].register("bogus", object)
+
+
+def _pfemkit(args, env_path=None, cwd=None):
+    env = dict(os.environ)
+    if env_path:
+        env["PYTHONPATH"] = os.pathsep.join([env_path, env.get("PYTHONPATH", "")])
+    return subprocess.run(
+        [sys.executable, "-m", "pfemkit", *args], capture_output=True, text=True, env=env, cwd=cwd, timeout=600
+    )
+
+
+@pytest.fixture(scope="module")
+def installed_plugin(tmp_path_factory):
+    """The plugins/ package, built and installed into a private directory (nothing else sees it)."""
+    work = tmp_path_factory.mktemp("plugin")
+    source = work / "src"
+    shutil.copytree(os.path.join(ROOT, "plugins", "pfemkit-smoothing"), source)
+    target = work / "site"
+    done = subprocess.run(
+        [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation",
+         "--target", str(target), str(source)],
+        capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    return str(target)
+
+
+def test_installed_plugin_is_listed_with_its_distribution(installed_plugin):
+    done = _pfemkit(["plugins", "--check"], installed_plugin)
+    assert done.returncode == 0, done.stderr
+    line = next(ln for ln in done.stdout.splitlines() if "laplacian-smoothing" in ln)
+    assert "pfemkit-smoothing" in line and line.rstrip().endswith("ok")
+
+
+def test_scene_selects_the_plugin_and_the_run_uses_it(installed_plugin, tmp_path):
+    plain = _pfemkit(["run", SCENE, "--out", str(tmp_path / "plain"), "--quiet", *SHORT], installed_plugin)
+    assert plain.returncode == 0, plain.stderr
+    smooth = _pfemkit(
+        ["run", SCENE, "--out", str(tmp_path / "smooth"), "--quiet", *SHORT,
+         "--set", "strategies.refine=laplacian-smoothing"],
+        installed_plugin,
+    )  # fmt: skip
+    assert smooth.returncode == 0, smooth.stderr
+    summary = json.loads((tmp_path / "smooth" / "summary.json").read_text())
+    assert summary["strategies"]["refine"] == "laplacian-smoothing (pfemkit-smoothing)"
+    relocated = pfemkit.io.history.History.read_csv(tmp_path / "smooth" / "history.csv")["n_relocated"]
+    untouched = pfemkit.io.history.History.read_csv(tmp_path / "plain" / "history.csv")["n_relocated"]
+    assert untouched.max() == 0
+    assert relocated.min() > 100  # the interior particles of a 560-particle cloud move every step
+
+
+def test_set_swaps_the_boundary_detector(tmp_path):
+    runs = {}
+    for name in ("alpha-2", "alpha-1"):
+        out = tmp_path / name
+        done = _pfemkit(["run", SCENE, "--out", str(out), "--quiet", *SHORT, "--set", f"strategies.boundary.kind={name}",
+                         "--set", "strategies.boundary.alpha=0.72"])  # fmt: skip
+        assert done.returncode == 0, done.stderr
+        runs[name] = (json.loads((out / "summary.json").read_text()), pfemkit.io.history.History.read_csv(out / "history.csv"))
+    assert runs["alpha-1"][0]["strategies"]["boundary"] == "alpha-1 (pfemkit)"
+    assert runs["alpha-2"][0]["strategies"]["boundary"] == "alpha-2 (pfemkit)"
+    # at alpha = 0.72 both keep the grid's right triangles (r = 0.707 h), but they judge distortion differently
+    assert (runs["alpha-1"][1]["n_elements"] != runs["alpha-2"][1]["n_elements"]).any()
+
+
+@pytest.fixture
+def broken_plugin(tmp_path):
+    """A distribution whose entry point names a module that does not exist."""
+    info = tmp_path / "pfemkit_broken-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: pfemkit-broken\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[pfemkit.refiners]\nbroken-refiner = no_such_module:Refiner\n")
+    return str(tmp_path)
+
+
+def test_broken_plugin_does_not_break_the_host(broken_plugin, tmp_path):
+    done = subprocess.run(
+        [sys.executable, "-c", "import pfemkit; print(pfemkit.__version__)"],
+        capture_output=True, text=True, env={**os.environ, "PYTHONPATH": broken_plugin},
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    listed = _pfemkit(["plugins", "--check"], broken_plugin)
+    assert "broken-refiner" in listed.stdout and "BROKEN" in listed.stdout
+    assert listed.returncode == 2
+    unaffected = _pfemkit(["validate", SCENE], broken_plugin)
+    assert unaffected.returncode == 0, unaffected.stderr
+    named = _pfemkit(["run", SCENE, "--out", str(tmp_path / "o"), *SHORT, "--set", "strategies.refine=broken-refiner"],
+                     broken_plugin)  # fmt: skip
+    assert named.returncode == 2
+    lines = named.stderr.strip().splitlines()
+    assert len(lines) == 1, named.stderr
+    assert "broken-refiner" in lines[0] and "pfemkit-broken" in lines[0] and "Traceback" not in named.stderr

@@ -1,0 +1,87 @@
+"""The rigid tool's geometry, distance and the paper's bad-element rule."""
+
+import math
+
+import numpy as np
+import pytest
+
+from pfemkit.tool import RigidTool
+
+
+def _tool(**kw):
+    args = dict(
+        rake_angle=10.0,
+        clearance_angle=7.0,
+        edge_radius=0.05,
+        depth_of_cut=0.4,
+        edge_x=5.6,
+        top=0.9,
+        height=2.0,
+        flank_length=1.0,
+        arc_segments=16,
+    )
+    args.update(kw)
+    return RigidTool.from_geometry(**args)
+
+
+@pytest.mark.parametrize("rake, clearance, radius", [(10.0, 7.0, 0.05), (-20.0, 5.0, 0.0), (30.0, 10.0, 0.1)])
+def test_geometry_angles_radius_and_placement(rake, clearance, radius):
+    tool = _tool(rake_angle=rake, clearance_angle=clearance, edge_radius=radius)
+    v = tool.vertices
+    low = tool.lowest_point
+    assert low == pytest.approx([5.6, 0.5], abs=1e-12)  # placed by the depth of cut
+    # rake face: first edge, from the top of the rake face down to the arc
+    d = v[1] - v[0]
+    assert math.degrees(math.atan2(-d[0], -d[1])) == pytest.approx(rake, abs=1e-9)
+    assert v[0, 1] - low[1] == pytest.approx(2.0)
+    if radius > 0:
+        arc = v[1 : 1 + 18]  # 16 segments plus the lowest point
+        centre = low + [0.0, radius]
+        assert np.linalg.norm(arc - centre, axis=1) == pytest.approx(radius, rel=1e-9)
+        # flank face leaves the arc at the clearance angle
+        f = v[19] - v[18]
+    else:
+        f = v[2] - v[1]
+    assert math.degrees(math.atan2(f[1], f[0])) == pytest.approx(clearance, abs=1e-9)
+
+
+def test_signed_distance_and_normal():
+    square = RigidTool(
+        [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]],
+        rake_angle=None,
+        clearance_angle=None,
+        edge_radius=0.0,
+        depth_of_cut=None,
+    )
+    near = square.closest(np.array([[0.5, 1.2], [0.5, 0.9], [1.3, 1.4], [0.2, 0.5]]))
+    assert near.signed_distance == pytest.approx([0.2, -0.1, 0.5, -0.2])
+    assert near.normal[0] == pytest.approx([0.0, 1.0])
+    assert near.normal[1] == pytest.approx([0.0, 1.0])
+    assert near.normal[2] == pytest.approx([0.6, 0.8])  # from the corner
+    assert near.normal[3] == pytest.approx([-1.0, 0.0])
+    assert square.pushed_out(np.array([[0.5, 0.9]]))[0] == pytest.approx([0.5, 1.0])
+
+
+def test_bad_elements_two_nodes_on_the_tool_and_centroid_inside():
+    square = RigidTool(
+        [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]],
+        rake_angle=None,
+        clearance_angle=None,
+        edge_radius=0.0,
+        depth_of_cut=None,
+    )
+    pts = np.array([[0.0, 0.5], [0.5, 1.0], [0.1, 0.9], [-0.5, 0.5], [0.5, 1.5]])
+    tris = np.array(
+        [
+            [0, 1, 2],  # two nodes on the outline, centroid inside: bad
+            [0, 1, 3],  # two on the outline, centroid outside: kept
+            [3, 4, 2],  # one node inside only: kept
+        ]
+    )
+    bad = square.overlapping_elements(pts, tris, tolerance=1e-3)
+    assert bad.tolist() == [True, False, False]
+
+
+def test_wedge_must_be_positive():
+    with pytest.raises(ValueError, match="wedge"):
+        _tool(rake_angle=60.0, clearance_angle=30.0)
