@@ -56,7 +56,10 @@ class ProgressBar:
         eta = elapsed / frac - elapsed if frac > 0 else 0.0
         line = (
             f"[{'#' * filled}{'.' * (self.width - filled)}] {pct:3d}% step {step}/{steps} "
-            f"t={t:.4g} newton={int(row['newton_iterations'])} elapsed {elapsed:.1f}s eta {eta:.1f}s"
+            f"t={t:.4g} newton={int(row['newton_iterations'])}"
+            + (f" Fc={row['tool_force_x']:.4g}" if row.get("tool_force_x") else "")
+            + (f" free={int(row['n_free_particles'])}" if row.get("n_free_particles") else "")
+            + f" elapsed {elapsed:.1f}s eta {eta:.1f}s"
         )
         end = "\n" if (not self.tty or step == steps) else ""
         self.stream.write(("\r" if self.tty else "") + line + end)
@@ -111,6 +114,11 @@ def _validate(args):
         f"{len(scene.domain.points)} particles, {len(scene.domain.triangles)} elements, "
         f"{len(scene.boundaries)} boundaries, {scene.time.steps} steps"
     )
+    if scene.strategy_names:
+        print("strategies: " + ", ".join(f"{k} = {v}" for k, v in scene.strategy_names.items()))
+    if scene.tool is not None:
+        low = scene.tool.lowest_point
+        print(f"tool: {len(scene.tool.vertices)} vertices, lowest point at [{low[0]:g}, {low[1]:g}]")
     return 0
 
 

@@ -51,6 +51,7 @@ class MeshStep:
 
     triangles: np.ndarray
     n_dropped: int = 0
+    n_detached: int = 0
     times: dict = field(default_factory=dict)
 
 
@@ -113,6 +114,9 @@ class Simulation:
         self.scale = CloudScale.of(scene.domain.points)
         self.length = scene.domain.size
         self.young = young_modulus(self.material)
+        # particles with a prescribed motion: a mesh piece without one is not solved
+        dirichlet = [b.nodes for b in scene.boundaries if b.is_dirichlet]
+        self._anchors = np.unique(np.concatenate(dirichlet)) if dirichlet else np.zeros(0, dtype=np.int64)
         # round-off floor of the residual (see pfemkit.fem.newton)
         self.force_floor = 1e-5 * max(self.material.bulk_modulus, self.material.shear_modulus) * self.length
         # a node within this distance of the tool outline counts as on it (bad elements, §2.2)
@@ -134,10 +138,38 @@ class Simulation:
             bad = self.tool.overlapping_elements(x, triangles, self.on_tool_tolerance)
             n_dropped = int(bad.sum())
             triangles = triangles[~bad]
+        triangles, n_detached = self._anchored(triangles, len(particles))
         t2 = clock.perf_counter()
         if len(triangles) == 0:
             raise StepFailed("the boundary detection left no element")
-        return MeshStep(triangles, n_dropped, {"detect": t1 - t0, "remesh": t2 - t1})
+        return MeshStep(triangles, n_dropped, n_detached, {"detect": t1 - t0, "remesh": t2 - t1})
+
+    def _anchored(self, triangles, n):
+        """Keep the mesh's connected pieces that hold a prescribed particle.
+
+        A piece the detection cut loose from every Dirichlet boundary (a chip
+        fragment) has rigid-body modes and would make the tangent singular.
+        Its particles become free for the step instead: kept, counted, not solved.
+        """
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
+
+        if len(triangles) == 0 or not self._anchors.size:
+            return triangles, 0
+        rows = triangles[:, [0, 1, 2]].ravel()
+        cols = triangles[:, [1, 2, 0]].ravel()
+        graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
+        _, label = connected_components(graph, directed=False)
+        held = np.zeros(label.max() + 1, dtype=bool)
+        anchors = self._anchors[self._anchors < n]
+        used = np.zeros(n, dtype=bool)
+        used[triangles] = True
+        held[label[anchors[used[anchors]]]] = True
+        keep = held[label[triangles[:, 0]]]
+        n_detached = int((~keep).sum())
+        if n_detached:
+            log.warning("%d elements detached from every prescribed boundary; their particles are free", n_detached)
+        return triangles[keep], n_detached
 
     # -- steps 4-6 ----------------------------------------------------------------
     def solve(self, particles, triangles, t0, t1):
@@ -478,8 +510,8 @@ class _OutputSeries:
 
 
 def _history_row(scene, step, t, dt, particles, mesh, outcome, cutbacks, quality, n_inserted, n_relocated, times):
-    in_mesh = np.zeros(len(particles), dtype=bool)
-    in_mesh[mesh.triangles] = True
+    # free: particles of the step's cloud (before refinement) that no element of its mesh uses
+    n_free = len(particles) - n_inserted - len(np.unique(mesh.triangles))
     row = {
         "step": step,
         "time": t,
@@ -489,8 +521,9 @@ def _history_row(scene, step, t, dt, particles, mesh, outcome, cutbacks, quality
         "volume": float(np.sum(outcome.areas)),
         "newton_iterations": outcome.iterations,
         "cutbacks": cutbacks,
-        "n_free_particles": int(np.count_nonzero(~in_mesh[: len(in_mesh)])),
+        "n_free_particles": int(n_free),
         "n_dropped_elements": mesh.n_dropped,
+        "n_detached_elements": mesh.n_detached,
         "n_inserted": n_inserted,
         "n_relocated": n_relocated,
         "min_angle": quality,

@@ -101,3 +101,20 @@ def test_example_forms_a_chip(tmp_path):
     x = result.particles.x
     assert x[:, 1].max() - top >= depth
     assert np.all(h["n_particles"] == len(scene.domain.points))
+    # frictionless contact on the rake face alone: the force is normal to it, Ft / Fc = -tan(rake)
+    steady = h["time"] > first_contact + 0.5 * cut_length
+    ratio = h["tool_force_y"][steady].mean() / h["tool_force_x"][steady].mean()
+    assert ratio == pytest.approx(-np.tan(np.radians(scene.tool.rake_angle)), rel=0.01)
+
+
+def test_a_mesh_piece_cut_loose_from_the_base_is_not_solved():
+    from pfemkit.driver import Simulation
+
+    sim = Simulation(pfemkit.load_scene(example("cutting_pfem_alpha2.toml")))
+    pts, tri = sim.scene.domain.points, sim.scene.domain.triangles
+    piece = (pts[:, 0] >= 5.0) & (pts[:, 1] >= 0.6)  # the top-right corner
+    inside = piece[tri]
+    cut = tri[inside.all(axis=1) | ~inside.any(axis=1)]  # drop the elements straddling the corner's edge
+    kept, n_detached = sim._anchored(cut, len(pts))
+    assert n_detached == int(inside.all(axis=1).sum()) > 0
+    assert len(kept) == int((~inside.any(axis=1)).sum())

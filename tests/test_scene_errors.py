@@ -71,6 +71,15 @@ CASES = {
     "unknown top-level key": (lambda s: s.update(workpiece={}), "workpiece"),
     "tool without depth of cut": (lambda s: s.update(tool={"rake_angle": 5.0}), "tool.depth_of_cut"),
     "unknown strategy": (lambda s: s.update(strategies={"boundary": "alpha-9"}), "strategies.boundary"),
+    "bad strategy option": (
+        lambda s: s.update(strategies={"boundary": {"kind": "alpha-2", "alpha": -1.0}}),
+        "strategies.boundary.alpha",
+    ),
+    "unknown strategy option": (
+        lambda s: s.update(strategies={"boundary": {"kind": "alpha-2", "radius": 1.0}}),
+        "strategies.boundary.radius",
+    ),
+    "contact without a tool": (lambda s: s.update(strategies={"contact": "node-to-surface"}), "strategies.contact"),
     "nu >= 0.5": (lambda s: s["material"].update(nu=0.5), "material.nu"),
     "negative modulus": (lambda s: s["material"].update(E=-5.0), "material.E"),
     "missing material": (lambda s: s.pop("material"), "material"),

@@ -88,7 +88,10 @@ def build_strategy(key, spec, path):
     try:
         return cls(**options)
     except (TypeError, ValueError) as exc:
-        raise SceneError(path, f"{registry.kind} {name!r}: {exc}") from None
+        # constructors name the option first ("alpha must be ..."): point at its key
+        option = next((k for k in options if str(exc).startswith(f"{k} ")), None)
+        where = f"{path}.{option}" if option else path
+        raise SceneError(where, f"{registry.kind} {name!r}: {exc}") from None
 
 
 def _keyword_options(cls):
