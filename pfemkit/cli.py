@@ -1,4 +1,4 @@
-"""Command line: ``pfemkit run | validate | plugins``.
+"""Command line: ``pfemkit run | validate | plugins | compare | study``.
 
 Exit codes: 0 success, 2 invalid input (scene, options, output directory),
 3 the solver stopped (results up to the last converged step are kept).
@@ -6,6 +6,7 @@ Exit codes: 0 success, 2 invalid input (scene, options, output directory),
 
 import argparse
 import logging
+import math
 import os
 import sys
 import time
@@ -30,6 +31,21 @@ def _parser():
     val = sub.add_parser("validate", help="check a scene without running it")
     val.add_argument("scene", help="scene file (TOML)")
     val.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scene key")
+
+    cmp = sub.add_parser("compare", help="run scenes and compare them (the paper's section 4: table and figures)")
+    cmp.add_argument("scenes", nargs="+", help="scene files (TOML)")
+    cmp.add_argument("--out", required=True, help="output directory (one sub-directory per scene)")
+    cmp.add_argument("--rerun", action="store_true", help="run every scene again even if a finished run matches")
+    cmp.add_argument("--steps", default="", help="steps for the mesh pictures, e.g. 50,100,145")
+    cmp.add_argument("--quiet", action="store_true", help="no progress bars")
+
+    stu = sub.add_parser("study", help="error against run time over spacings, PFEM and A-PFEM, on Dask")
+    stu.add_argument("scene", help="scene file (TOML)")
+    stu.add_argument("--vary", required=True, metavar="KEY=V1,V2,...", help="e.g. domain.spacing=0.15,0.12,0.1,0.08")
+    stu.add_argument("--variants", default="pfem,apfem", help="comma-separated: pfem, apfem")
+    stu.add_argument("--out", required=True, help="output directory (runs are cached there by scene hash)")
+    stu.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler")
+    stu.add_argument("--workers", type=int, default=None, help="LocalCluster workers (default: one per core)")
 
     plug = sub.add_parser("plugins", help="list the registered strategies, materials and formulations")
     plug.add_argument("--check", action="store_true", help="also load each one and report failures")
@@ -140,17 +156,79 @@ def _plugins(args):
     return 2 if failures else 0
 
 
+def _compare(args):
+    from .studies.compare import compare
+
+    try:
+        steps = [int(v) for v in args.steps.split(",") if v.strip()]
+    except ValueError:
+        raise PfemkitError(f"--steps must be comma-separated step numbers, got {args.steps!r}") from None
+    os.makedirs(args.out, exist_ok=True)
+    handlers = _configure_logging(args.out, False)
+
+    def progress_factory(name):
+        print(f"pfemkit compare: running {name}", file=sys.stderr)
+        return None if args.quiet else ProgressBar()
+
+    try:
+        rows, checked = compare(args.scenes, args.out, rerun=args.rerun, picture_steps=steps,
+                                progress_factory=progress_factory)  # fmt: skip
+    finally:
+        for h in handlers:
+            logging.getLogger("pfemkit").removeHandler(h)
+            h.close()
+    with open(os.path.join(args.out, "comparison.md"), encoding="utf-8") as fh:
+        print(fh.read())
+    return 0
+
+
+def _study(args):
+    from .studies.work_precision import study
+
+    key, sep, text = args.vary.partition("=")
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        values = []
+    if not sep or not key.strip() or len(values) < 2 or not all(math.isfinite(v) for v in values):
+        raise PfemkitError(f"--vary must be KEY=V1,V2,... with at least two finite numbers, got {args.vary!r}")
+    variants = [v.strip() for v in args.variants.split(",") if v.strip()]
+    os.makedirs(args.out, exist_ok=True)
+    handlers = _configure_logging(args.out, True)
+    try:
+        rows, ref = study(args.scene, key.strip(), values, variants, args.out, scheduler=args.scheduler,
+                          workers=args.workers)  # fmt: skip
+    finally:
+        for h in handlers:
+            logging.getLogger("pfemkit").removeHandler(h)
+            h.close()
+    failed = [r for r in rows if not r.get("converged")]
+    for r in rows:
+        print(
+            f"{r['variant']:>6} {key}={r['value']:<8g} particles={r.get('n_particles', '-')!s:>6} "
+            f"wall={r.get('wall_time', float('nan')):8.1f}s Fc={r.get('cutting_force', float('nan')):8.2f} "
+            f"err_F={r.get('force_error', float('nan')):.3g} err_sxx={r.get('sigma_error', float('nan')):.3g}"
+            + ("" if r.get("converged") else f"  FAILED: {r.get('message')}")
+        )
+    print(f"study.csv and work_precision.png in {args.out}" + (f"; {len(failed)} runs failed" if failed else ""))
+    return 0
+
+
 def main(argv=None):
     """Entry point of the ``pfemkit`` command."""
     args = _parser().parse_args(argv)
     try:
-        return {"run": _run, "validate": _validate, "plugins": _plugins}[args.command](args)
+        commands = {"run": _run, "validate": _validate, "plugins": _plugins, "compare": _compare, "study": _study}
+        return commands[args.command](args)
     except PfemkitError as exc:
         print(f"pfemkit: error: {exc}", file=sys.stderr)
         return exc.exit_code if exc.exit_code != 1 else 2
     except KeyboardInterrupt:
         print("pfemkit: interrupted; results written so far are kept", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # output piped into e.g. head: not an error
+        sys.stdout = open(os.devnull, "w")
+        return 0
 
 
 if __name__ == "__main__":

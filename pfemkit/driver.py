@@ -109,7 +109,7 @@ class Simulation:
         self.tool = scene.tool
         self.contact = scene.contact
         self.initial_triangles = scene.domain.triangles
-        self.particles = Particles.at_rest(scene.domain.points)
+        self.particles = Particles.at_rest(scene.domain.points, scene.domain.triangles)
         # measured once, on the initial cloud (alpha-1 keeps h_min from the first step)
         self.scale = CloudScale.of(scene.domain.points)
         self.length = scene.domain.size
@@ -288,6 +288,7 @@ class Simulation:
 
         The substeps keep the step's mesh: its connectivity is rebuilt once per step.
         """
+        attempt = clock.perf_counter()
         try:
             return self.solve(particles, triangles, t0, t1), 0
         except StepFailed as exc:
@@ -296,10 +297,12 @@ class Simulation:
                     f"{exc} in substep t = {t0:.6g} .. {t1:.6g} (after {depth} cutbacks)"
                 ) from None
             log.warning("t=%.6g: %s; cutting the step in half", t0, exc)
+        wasted = clock.perf_counter() - attempt  # the failed solve counts as solve time
         mid = 0.5 * (t0 + t1)
         first, c1 = self.advance(particles, triangles, t0, mid, depth + 1)
         second, c2 = self.advance(first.particles, triangles, mid, t1, depth + 1)
         times = {k: first.times.get(k, 0.0) + second.times.get(k, 0.0) for k in ("solve", "transfer")}
+        times["solve"] += wasted
         return (
             StepOutcome(
                 second.particles,
@@ -420,6 +423,8 @@ def simulate(scene, out=None, *, overwrite=False, progress=None):
     converged, message = True, "completed"
     steps, dt = scene.time.steps, scene.time.dt
     series = _OutputSeries(out, scene) if (out and scene.output.vtk) else None
+    if out:  # the validated input beside the results: a run can be reproduced and recognised
+        write_text(os.path.join(out, "scene.json"), json.dumps(scene.source, indent=2, sort_keys=True, default=str) + "\n")
     writer = HistoryWriter(os.path.join(out, "history.csv"), history) if out else None
     log.info("strategies: %s", ", ".join(f"{k} = {v}" for k, v in scene.strategy_names.items()) or "none")
     try:
@@ -440,7 +445,7 @@ def simulate(scene, out=None, *, overwrite=False, progress=None):
             quality = min_angle(particles.x, mesh.triangles)
             particles, triangles, stress = refined, mesh.triangles, outcome.stress
             if series and (step % scene.output.every == 0 or step == steps):
-                series.write(step, t1, particles, triangles, outcome)
+                series.write(step, t1, particles, triangles, outcome, n_inserted)
             row = _history_row(
                 scene, step, t1, t1 - t0, particles, mesh, outcome, cutbacks, quality, n_inserted, n_relocated, times
             )
@@ -472,7 +477,7 @@ class _OutputSeries:
         self.tool_file = None
         self.scene = scene
 
-    def write(self, step, t, particles, triangles, outcome):
+    def write(self, step, t, particles, triangles, outcome, n_inserted=0):
         areas = outcome.areas
         alpha_e = to_elements(triangles, particles.state)[:, 5]
         self.mesh.write(
@@ -485,6 +490,7 @@ class _OutputSeries:
         )
         in_mesh = np.zeros(len(particles), dtype=bool)
         in_mesh[triangles] = True
+        in_mesh[len(particles) - n_inserted :] = True  # just inserted inside an element
         pad = lambda a: np.column_stack([a, np.zeros(len(a))])  # noqa: E731
         self.cloud.write_cells(
             step,
@@ -546,9 +552,18 @@ def _history_row(scene, step, t, dt, particles, mesh, outcome, cutbacks, quality
     return row
 
 
+def scene_hash(scene):
+    """A digest of the validated scene input and the pfemkit version (identifies a run's inputs)."""
+    import hashlib
+
+    text = json.dumps(scene.source, sort_keys=True, default=str) + __version__
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
 def _write_summary(out, scene, history, particles, triangles, converged, message, wall):
     summary = {
         "scene": scene.name,
+        "scene_hash": scene_hash(scene),
         "pfemkit_version": __version__,
         "material": scene.material.name,
         "formulation": scene.formulation.name,

@@ -3,8 +3,11 @@
 Each particle has a stable id, its initial position ``X0`` (for
 displacements and affine boundary data), its current position ``x``,
 velocity ``v``, the material state columns (see
-:class:`pfemkit.materials.state.MaterialState`) and the last nodal pressure
-(only a starting guess for the next solve of a mixed formulation).
+:class:`pfemkit.materials.state.MaterialState`), the last nodal pressure
+(only a starting guess for the next solve of a mixed formulation) and a
+reference area: the mean area of its elements in the initial mesh, the
+element size the cloud was built for there (A-PFEM inserts particles where
+elements grow beyond it).
 """
 
 from dataclasses import dataclass, replace
@@ -24,11 +27,19 @@ class Particles:
     v: np.ndarray
     state: np.ndarray
     pressure: np.ndarray
+    reference_area: np.ndarray
 
     @classmethod
-    def at_rest(cls, points):
-        """Undeformed particles at ``points`` ``(N, 2)``."""
+    def at_rest(cls, points, triangles):
+        """Undeformed particles at ``points (N, 2)``, the nodes of the initial mesh ``triangles``."""
         n = len(points)
+        p = points[triangles]
+        e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+        area = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+        total = np.bincount(triangles.ravel(), weights=np.repeat(area, 3), minlength=n)
+        count = np.bincount(triangles.ravel(), minlength=n)
+        mean_area = float(area.mean()) if len(area) else 0.0
+        reference = np.where(count > 0, total / np.maximum(count, 1), mean_area)
         return cls(
             ids=np.arange(n),
             X0=points.copy(),
@@ -36,6 +47,7 @@ class Particles:
             v=np.zeros_like(points),
             state=MaterialState.virgin(n).to_columns(),
             pressure=np.zeros(n),
+            reference_area=reference,
         )
 
     def __len__(self):
@@ -60,7 +72,7 @@ class Particles:
         """The id the next inserted particle gets."""
         return int(self.ids.max()) + 1 if len(self.ids) else 0
 
-    def appended(self, *, X0, x, v, state, pressure):
+    def appended(self, *, X0, x, v, state, pressure, reference_area):
         """A new cloud with particles added at the end, with fresh ids."""
         n = len(x)
         return Particles(
@@ -70,4 +82,5 @@ class Particles:
             v=np.concatenate([self.v, v]),
             state=np.concatenate([self.state, state]),
             pressure=np.concatenate([self.pressure, pressure]),
+            reference_area=np.concatenate([self.reference_area, reference_area]),
         )

@@ -72,3 +72,12 @@ class PVDWriter:
 
     def __exit__(self, *exc):
         return False
+
+
+def read_pvd(path):
+    """``[(time, absolute .vtu path)]`` of a ``.pvd`` collection written by :class:`PVDWriter`."""
+    import xml.etree.ElementTree as ET
+
+    base = os.path.dirname(os.path.abspath(path))
+    root = ET.parse(path).getroot()
+    return [(float(d.get("timestep")), os.path.join(base, d.get("file"))) for d in root.iter("DataSet")]

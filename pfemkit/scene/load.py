@@ -140,6 +140,9 @@ def _domain(reader, base_dir):
     source = sources[0]
     divisions = reader.raw("divisions", default=None)
     spacing = reader.number("spacing", gt=0.0, default=None)
+    layout = reader.string("layout", default="unstructured", choices=["unstructured", "grid"])
+    if layout == "grid" and spacing is None:
+        reader.fail_key("layout", "a grid layout needs a spacing")
     if source == "mesh":
         path = reader.string("mesh")
         full = path if os.path.isabs(path) else os.path.join(base_dir, path)
@@ -173,7 +176,14 @@ def _domain(reader, base_dir):
                 reader.fail_key("spacing", f"{spacing:g} is larger than the domain ({extent:g})")
             if extent / spacing > 2000:
                 reader.fail_key("spacing", f"{spacing:g} would make over 2000 particles per side")
-            points, tris = meshing.polygon_mesh(vertices, spacing)
+            if layout == "grid":
+                if source != "rectangle":
+                    reader.fail_key("layout", "a grid layout needs a rectangle")
+                (x0, y0), (x1, _), (_, y1) = vertices[0], vertices[1], vertices[2]
+                nx, ny = (max(1, int(round(d / spacing))) for d in (x1 - x0, y1 - y0))
+                points, tris = meshing.structured_mesh(vertices, nx, ny)
+            else:
+                points, tris = meshing.polygon_mesh(vertices, spacing)
     if len(tris) == 0:
         reader.fail("the domain produced no elements")
     if spacing is None:
@@ -306,6 +316,8 @@ def _boundary(reader, domain, time):
     amplitude = None
     if reader.has("amplitude"):
         amplitude = _amplitude(reader.raw("amplitude"), reader.key_path("amplitude"), time.t_end)
+    elif kind == "velocity":  # a prescribed speed is a speed: it does not ramp with time.amplitude
+        amplitude = Amplitude((0.0, time.t_end), (1.0, 1.0))
     reader.done()
     return Boundary(name, selector, kind, amplitude=amplitude, nodes=nodes, **fields)
 

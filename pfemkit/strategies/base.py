@@ -116,7 +116,7 @@ class Refiner(ABC):
 
     Contract: :meth:`refine` receives the updated
     :class:`~pfemkit.particles.Particles` and the step's :class:`StepMesh`
-    and returns ``(particles, n_inserted)``: a new cloud whose first ``N``
+    and returns a new cloud whose first ``N``
     rows are the old particles, in order, with their ids (positions may
     move; state is carried by the particle), followed by any inserted
     particles with fresh ids (see :meth:`~pfemkit.particles.Particles.appended`).
@@ -125,7 +125,7 @@ class Refiner(ABC):
 
     @abstractmethod
     def refine(self, particles, mesh):
-        """Return ``(new_particles, n_inserted)``."""
+        """Return the new cloud (the driver counts inserted and relocated particles)."""
 
 
 class ContactModel(ABC):

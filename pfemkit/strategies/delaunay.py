@@ -50,6 +50,15 @@ def shortest_edges(points, triangles):
     return lengths.min(axis=1)
 
 
+def _inside_hull(vertices, queries):
+    """Whether each query point lies strictly inside the convex hull of ``vertices``."""
+    from scipy.spatial import ConvexHull
+
+    eq = ConvexHull(vertices).equations  # rows (nx, ny, c): inside when n . x + c < 0
+    size = float(np.ptp(vertices, axis=0).max())
+    return np.all(queries @ eq[:, :2].T + eq[:, 2] < -1e-9 * size, axis=1)
+
+
 class DelaunayRemesher(Remesher):
     """Constrained Delaunay mesh of the shape, by ``triangle`` (registered as ``delaunay``).
 
@@ -81,7 +90,13 @@ class DelaunayRemesher(Remesher):
         # only the shape's particles take part: free particles must not split segments
         local = np.full(len(points), -1, dtype=np.int64)
         local[used] = np.arange(len(used))
-        pslg = {"vertices": np.asarray(points[used], dtype=float), "segments": local[edges], "holes": holes}
+        vertices = np.asarray(points[used], dtype=float)
+        # triangle removes everything outside the convex hull by itself, and a hole seed
+        # outside the hull makes it crash (segfault, triangle 20230923): keep the inner ones
+        holes = holes[_inside_hull(vertices, holes)]
+        pslg = {"vertices": vertices, "segments": local[edges]}
+        if len(holes):
+            pslg["holes"] = holes
         try:
             out = triangle.triangulate(pslg, "pQ")
         except Exception as exc:  # triangle reports failure in several ways

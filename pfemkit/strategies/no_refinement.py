@@ -10,5 +10,5 @@ class NoRefinement(Refiner):
         pass
 
     def refine(self, particles, mesh):
-        """``(particles, 0)``."""
-        return particles, 0
+        """The same cloud."""
+        return particles

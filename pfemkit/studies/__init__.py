@@ -1,0 +1,1 @@
+"""Studies on top of runs: mesh-defect measures, PFEM vs A-PFEM comparisons."""

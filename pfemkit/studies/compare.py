@@ -1,0 +1,195 @@
+"""``pfemkit compare``: the paper's §4 comparison of PFEM and A-PFEM runs.
+
+Runs each scene (or reuses a finished run of the same scene hash), then
+writes the comparison table (``comparison.csv``, ``comparison.md``) and the
+figures: mesh pictures with σxx at chosen steps (Figs. 5 and 6), volume
+against step (Fig. 7), σxx side by side (Fig. 8), cutting force against
+step and computation time (Fig. 9).
+"""
+
+import csv
+import json
+import logging
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from .defects import poor_element_share, roughness, spurious_holes
+from .runs import RunRecord
+
+log = logging.getLogger(__name__)
+
+POOR_ANGLE = 20.0
+
+
+@dataclass(frozen=True)
+class Window:
+    """The steady-state window of a run, in time."""
+
+    start: float
+    end: float
+
+
+def variant_of(source):
+    """``("A-PFEM" | "PFEM" | "FEM", boundary detector name)`` of a scene source dict."""
+    strategies = source.get("strategies", {})
+    boundary = strategies.get("boundary")
+    refine = strategies.get("refine")
+    name = lambda spec: spec if isinstance(spec, str) else (spec or {}).get("kind")  # noqa: E731
+    if boundary is None:
+        return "FEM", "-"
+    return ("A-PFEM" if name(refine) == "gauss-point" else "PFEM"), name(boundary)
+
+
+def steady_window(history, share=0.5):
+    """The last ``share`` of the time after first contact (tool force above 1 % of its peak)."""
+    t, f = history["time"], history["tool_force_x"]
+    if not np.any(f > 0):
+        return Window(float(t[-1]), float(t[-1]))
+    contact = float(t[np.argmax(f > 0.01 * f.max())])
+    return Window(contact + (1.0 - share) * (float(t[-1]) - contact), float(t[-1]))
+
+
+def mean_spacing(frame):
+    """Mean edge length of a frame's mesh."""
+    p = frame.points[frame.triangles]
+    return float(np.mean(np.linalg.norm(p - np.roll(p, -1, axis=1), axis=2)))
+
+
+def free_surface_mask(frame, tool, spacing):
+    """Particles *not* on the free surface above the cutting edge (excluded from the roughness)."""
+    x = frame.points
+    if tool is None:
+        return np.zeros(len(x), dtype=bool)
+    from ..tool import RigidTool
+
+    outline = RigidTool(tool, rake_angle=None, clearance_angle=None, edge_radius=0.0, depth_of_cut=None)
+    near_tool = np.abs(outline.closest(x).signed_distance) < spacing
+    below_edge = x[:, 1] <= outline.lowest_point[1] + spacing
+    return near_tool | below_edge
+
+
+def metrics(run):
+    """The comparison table's row for one run."""
+    h = run.history
+    first, last = run.frame(0), run.frame(-1)
+    spacing = mean_spacing(first)
+    tool = run.tool_outline()
+    window = steady_window(h)
+    steady = (h["time"] >= window.start) & (h["time"] <= window.end)
+    variant, boundary = variant_of(run.source)
+    holes = spurious_holes(last.points, last.triangles, min_area=0.05 * spacing**2)
+    max_holes = max(spurious_holes(run.frame(i).points, run.frame(i).triangles, min_area=0.05 * spacing**2).count
+                    for i in range(len(run.frames())))  # fmt: skip
+    volume0 = float(h["volume"][0])
+    return {
+        "scene": run.name,
+        "variant": variant,
+        "alpha_shape": boundary,
+        "particles_initial": int(h["n_particles"][0]),
+        "particles_final": int(h["n_particles"][-1]),
+        "elements_initial": int(h["n_elements"][0]),
+        "elements_final": int(h["n_elements"][-1]),
+        "inserted_total": int(h["n_inserted"].sum()),
+        "min_angle_final": float(h["min_angle"][-1]),
+        "min_angle_run": float(np.nanmin(h["min_angle"])),
+        f"poor_share_below_{POOR_ANGLE:g}deg": poor_element_share(last.points, last.triangles, threshold=POOR_ANGLE),
+        "volume_drift_percent": 100.0 * (float(h["volume"][-1]) - volume0) / volume0,
+        "max_volume_drift_percent": 100.0 * float(np.max(np.abs(h["volume"] - volume0))) / volume0,
+        "spurious_holes_final": holes.count,
+        "spurious_holes_max": max_holes,
+        "roughness_final": roughness(last.points, last.triangles, exclude=free_surface_mask(last, tool, spacing)),
+        "wall_time_s": float(run.summary["wall_time"]),
+        "cutting_force_mean": float(h["tool_force_x"][steady].mean()) if steady.any() else float("nan"),
+        "thrust_force_mean": float(h["tool_force_y"][steady].mean()) if steady.any() else float("nan"),
+        "force_window": f"t = {window.start:.4g} .. {window.end:.4g}",
+        "converged": bool(run.summary["converged"]),
+    }
+
+
+def claims(rows):
+    """The paper's claims, checked on the table (``[(claim, verdict, evidence)]``)."""
+    out = []
+    p1 = [r for r in rows if (r["variant"], r["alpha_shape"]) == ("PFEM", "alpha-1")]
+    a1 = [r for r in rows if (r["variant"], r["alpha_shape"]) == ("A-PFEM", "alpha-1")]
+    if p1 and a1:  # every PFEM run against every A-PFEM run
+        holds = min(r["roughness_final"] for r in p1) > max(r["roughness_final"] for r in a1)
+        out.append(("PFEM alpha-1 has a rougher free surface than A-PFEM alpha-1", holds,
+                    "PFEM " + ", ".join(f"{r['roughness_final']:.3g}" for r in p1) + " vs A-PFEM "
+                    + ", ".join(f"{r['roughness_final']:.3g}" for r in a1)))  # fmt: skip
+    p2 = [r for r in rows if (r["variant"], r["alpha_shape"]) == ("PFEM", "alpha-2")]
+    a2 = [r for r in rows if (r["variant"], r["alpha_shape"]) == ("A-PFEM", "alpha-2")]
+    if p2 and a2:
+        holds = min(r["spurious_holes_max"] for r in p2) > 0 and max(r["spurious_holes_max"] for r in a2) == 0
+        out.append(("PFEM alpha-2 forms a spurious hole, A-PFEM alpha-2 does not", holds,
+                    "most holes in an output step: PFEM " + ", ".join(str(r["spurious_holes_max"]) for r in p2)
+                    + " vs A-PFEM " + ", ".join(str(r["spurious_holes_max"]) for r in a2)))  # fmt: skip
+    key = f"poor_share_below_{POOR_ANGLE:g}deg"
+    pf = [r for r in rows if r["variant"] == "PFEM"]
+    ap = [r for r in rows if r["variant"] == "A-PFEM"]
+    for boundary in sorted({r["alpha_shape"] for r in rows}):
+        p = [r for r in pf if r["alpha_shape"] == boundary]
+        a = [r for r in ap if r["alpha_shape"] == boundary]
+        if p and a:
+            holds = max(r[key] for r in a) < min(r[key] for r in p)
+            out.append((f"A-PFEM has a smaller share of poor elements than PFEM ({boundary})", holds,
+                        "A-PFEM " + ", ".join(f"{r[key]:.3f}" for r in a) + " vs PFEM "
+                        + ", ".join(f"{r[key]:.3f}" for r in p)))  # fmt: skip
+    return out
+
+
+def write_table(rows, out):
+    """``comparison.csv`` and ``comparison.md``."""
+    cols = list(rows[0])
+    with open(os.path.join(out, "comparison.csv"), "w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=cols, lineterminator="\n")
+        w.writeheader()
+        w.writerows(rows)
+    fmt = lambda v: f"{v:.4g}" if isinstance(v, float) else str(v)  # noqa: E731
+    lines = ["| quantity | " + " | ".join(r["scene"] for r in rows) + " |", "|---|" + "---|" * len(rows)]
+    for c in cols[1:]:
+        lines.append(f"| {c} | " + " | ".join(fmt(r[c]) for r in rows) + " |")
+    checked = claims(rows)
+    if checked:
+        lines += ["", "| paper's claim | holds here? | evidence |", "|---|---|---|"]
+        lines += [f"| {c} | {'yes' if ok else 'no'} | {ev} |" for c, ok, ev in checked]
+    with open(os.path.join(out, "comparison.md"), "w", encoding="utf-8") as fh:
+        fh.write("\n".join(lines) + "\n")
+    return checked
+
+
+def run_scenes(paths, out, *, rerun=False, progress_factory=None):
+    """Run every scene into ``out/<name>`` (or reuse a finished run with the same scene hash)."""
+    from ..driver import scene_hash, simulate
+    from ..scene import load_scene
+
+    records = []
+    for path in paths:
+        scene = load_scene(path)
+        target = os.path.join(out, scene.name)
+        summary = os.path.join(target, "summary.json")
+        if not rerun and os.path.exists(summary):
+            with open(summary, encoding="utf-8") as fh:
+                old = json.load(fh)
+            finished = old.get("converged") or str(old.get("message", "")).startswith("step ")  # solver stop
+            if old.get("scene_hash") == scene_hash(scene) and finished:
+                log.info("reusing the finished run of %s in %s", scene.name, target)
+                records.append(RunRecord.read(target))
+                continue
+        progress = progress_factory(scene.name) if progress_factory else None
+        simulate(scene, target, overwrite=True, progress=progress)
+        records.append(RunRecord.read(target))
+    return records
+
+
+def compare(paths, out, *, rerun=False, picture_steps=None, progress_factory=None):
+    """Run ``paths`` and write the comparison into ``out``; return ``(rows, claims)``."""
+    os.makedirs(out, exist_ok=True)
+    records = run_scenes(paths, out, rerun=rerun, progress_factory=progress_factory)
+    rows = [metrics(r) for r in records]
+    checked = write_table(rows, out)
+    from .figures import write_figures
+
+    write_figures(records, out, picture_steps=picture_steps)
+    return rows, checked

@@ -1,0 +1,68 @@
+"""A finished run read back from its output directory."""
+
+import json
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..io.history import History
+from ..io.vtk import read_pvd
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One output step: the mesh and its fields."""
+
+    time: float
+    points: np.ndarray
+    triangles: np.ndarray
+    cell_data: dict
+    point_data: dict
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    """``history.csv``, ``summary.json``, ``scene.json`` and the VTK series of one run."""
+
+    directory: str
+    history: History
+    summary: dict
+    source: dict
+
+    @classmethod
+    def read(cls, directory):
+        """Load the run in ``directory``."""
+        with open(os.path.join(directory, "summary.json"), encoding="utf-8") as fh:
+            summary = json.load(fh)
+        with open(os.path.join(directory, "scene.json"), encoding="utf-8") as fh:
+            source = json.load(fh)
+        return cls(directory, History.read_csv(os.path.join(directory, "history.csv")), summary, source)
+
+    @property
+    def name(self):
+        """The scene's name."""
+        return self.summary["scene"]
+
+    def frames(self):
+        """``[(time, vtu path)]`` of the mesh series."""
+        return read_pvd(os.path.join(self.directory, f"{self.name}.pvd"))
+
+    def frame(self, index=-1):
+        """The mesh frame at position ``index`` of the series."""
+        import meshio
+
+        t, path = self.frames()[index]
+        m = meshio.read(path)
+        tri = m.cells_dict["triangle"]
+        cells = {k: np.asarray(v[0]) for k, v in m.cell_data.items()}
+        return Frame(t, m.points[:, :2], tri, cells, {k: np.asarray(v) for k, v in m.point_data.items()})
+
+    def tool_outline(self):
+        """The tool's vertices ``(V, 2)``, or ``None``."""
+        import meshio
+
+        path = os.path.join(self.directory, f"{self.name}_tool.pvd")
+        if not os.path.exists(path):
+            return None
+        return meshio.read(read_pvd(path)[0][1]).points[:, :2]

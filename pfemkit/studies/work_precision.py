@@ -1,0 +1,254 @@
+"""``pfemkit study``: error against run time over a family of spacings, PFEM and A-PFEM, on Dask.
+
+Each run of the family is one Dask task: a :class:`~distributed.LocalCluster`
+on this machine by default, or an existing cluster given by its scheduler
+address. A task runs its scene into ``<out>/runs/<scene hash>`` unless a
+finished run of the same hash is already there (the cache), and returns
+the figures the study needs. A failed run is a row with its message; it
+does not stop the others.
+
+Errors are measured against the finest run (smallest spacing) of the PFEM
+variant, or of the only variant given, for
+
+* the mean steady cutting force (the last half of the cut), and
+* σxx at fixed sample points around the cutting edge (in the tool's frame,
+  which is fixed): RMS over the points, relative to the reference's RMS.
+"""
+
+import json
+import logging
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+log = logging.getLogger(__name__)
+
+VARIANTS = {"pfem": "none", "apfem": "gauss-point"}
+
+
+@dataclass(frozen=True)
+class StudyRun:
+    """One member of the family: which variant, which value, and its scene dict."""
+
+    variant: str
+    value: float
+    source: dict
+
+
+def family(scene_path, key, values, variants):
+    """The scene dicts of the study: every value of ``key`` for every variant.
+
+    ``scene_path`` is a scene file, dict or Scene.
+    """
+    from ..scene import load_scene
+
+    base = load_scene(scene_path).source
+    runs = []
+    for variant in variants:
+        if variant not in VARIANTS:
+            from ..errors import PfemkitError
+
+            raise PfemkitError(f"unknown variant {variant!r}; allowed: {', '.join(VARIANTS)}")
+        for value in values:
+            data = json.loads(json.dumps(base))
+            strategies = data.setdefault("strategies", {})
+            current = strategies.get("refine")
+            current_kind = current if isinstance(current, str) else (current or {}).get("kind")
+            if current_kind != VARIANTS[variant]:
+                strategies["refine"] = VARIANTS[variant]
+            node = data
+            parts = key.split(".")
+            for part in parts[:-1]:
+                node = node.setdefault(part, {})
+            node[parts[-1]] = value
+            data["name"] = f"{data['name']}-{variant}-{value:g}".replace(".", "p")
+            runs.append(StudyRun(variant, float(value), data))
+    return runs
+
+
+def sample_points(tool_vertices):
+    """Six points around the cutting edge: ahead of it, above and below the cut line."""
+    low = tool_vertices[np.argmin(tool_vertices[:, 1])]
+    return np.array([[low[0] - dx, low[1] + dy] for dx in (0.3, 0.6, 0.9) for dy in (-0.15, 0.15)])
+
+
+def interpolate(points, triangles, values, queries):
+    """P1 interpolation of nodal ``values`` at ``queries``; ``nan`` outside the mesh."""
+    p = points[triangles]
+    out = np.full(len(queries), np.nan)
+    a, b, c = p[:, 0], p[:, 1], p[:, 2]
+    det = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])
+    for k, q in enumerate(queries):
+        l1 = ((q[0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (q[1] - a[:, 1])) / det
+        l2 = ((b[:, 0] - a[:, 0]) * (q[1] - a[:, 1]) - (q[0] - a[:, 0]) * (b[:, 1] - a[:, 1])) / det
+        inside = np.flatnonzero((l1 >= -1e-12) & (l2 >= -1e-12) & (l1 + l2 <= 1 + 1e-12))
+        if len(inside):
+            e = inside[0]
+            w = np.array([1 - l1[e] - l2[e], l1[e], l2[e]])
+            out[k] = float(w @ values[triangles[e]])
+    return out
+
+
+def run_member(source, directory):
+    """Run (or reuse) one scene into ``directory``; return the study's figures as a dict.
+
+    Executed on a Dask worker: it only takes and returns plain data.
+    """
+    from ..driver import scene_hash, simulate
+    from ..scene import load_scene
+    from .compare import steady_window
+    from .runs import RunRecord
+
+    row = {"directory": directory, "converged": False, "message": "", "reused": False}
+    try:
+        scene = load_scene(source)
+        row["scene_hash"] = scene_hash(scene)
+        summary_path = os.path.join(directory, "summary.json")
+        cached = None
+        if os.path.exists(summary_path):
+            with open(summary_path, encoding="utf-8") as fh:
+                cached = json.load(fh)
+        if cached and cached.get("scene_hash") == row["scene_hash"] and cached.get("steps_completed"):
+            row["reused"] = True
+        else:
+            simulate(scene, directory, overwrite=True)
+        run = RunRecord.read(directory)
+        h = run.history
+        window = steady_window(h)
+        steady = h["time"] >= window.start
+        last = run.frame(-1)
+        queries = sample_points(run.tool_outline())
+        row.update(
+            converged=bool(run.summary["converged"]),
+            message=run.summary["message"],
+            n_particles=int(h["n_particles"][0]),
+            n_particles_final=int(h["n_particles"][-1]),
+            wall_time=float(run.summary["wall_time"]),
+            cutting_force=float(h["tool_force_x"][steady].mean()),
+            sigma_xx=interpolate(last.points, last.triangles, last.point_data["sigma_xx"], queries).tolist(),
+        )
+    except Exception as exc:  # a failed run is reported, not raised: the study goes on
+        row["message"] = f"{type(exc).__name__}: {exc}"
+    return row
+
+
+def execute(members, out, *, scheduler=None, workers=None):
+    """Run the members on Dask; returns the rows in the members' order."""
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError as exc:
+        from ..errors import PfemkitError
+
+        raise PfemkitError("the study needs Dask distributed: pip install 'pfemkit[study]'") from exc
+    from ..driver import scene_hash
+    from ..scene import load_scene
+
+    os.makedirs(os.path.join(out, "runs"), exist_ok=True)
+    dirs = [os.path.join(out, "runs", _run_key(m.source, scene_hash, load_scene)) for m in members]
+    cluster = None
+    if scheduler:
+        client = Client(scheduler)
+    else:
+        n = workers or max(1, min(len(members), os.cpu_count() or 1))
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+        client = Client(cluster)
+    try:
+        futures = [client.submit(run_member, m.source, d, pure=False) for m, d in zip(members, dirs)]
+        rows = []
+        for member, directory, future in zip(members, dirs, futures):
+            try:
+                row = future.result()
+            except Exception as exc:  # the worker itself died
+                row = {"directory": directory, "converged": False, "message": f"{type(exc).__name__}: {exc}"}
+            rows.append({"variant": member.variant, "value": member.value, "scene": member.source["name"], **row})
+            log.info("study: %s %g done (%s)", member.variant, member.value, row.get("message"))
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return rows
+
+
+def _run_key(source, scene_hash, load_scene):
+    """The cache directory name of a member: its scene hash (an invalid scene still gets one)."""
+    import hashlib
+
+    from ..errors import PfemkitError
+
+    try:
+        return scene_hash(load_scene(source))
+    except PfemkitError:  # reported by the task itself
+        return "invalid-" + hashlib.sha256(json.dumps(source, sort_keys=True).encode()).hexdigest()[:12]
+
+
+def add_errors(rows):
+    """Errors against the finest converged run of the PFEM variant (or of the only one); returns the reference."""
+    ok = [r for r in rows if r.get("converged") and "cutting_force" in r]
+    if not ok:
+        return None
+    pool = [r for r in ok if r["variant"] == "pfem"] or ok
+    ref = min(pool, key=lambda r: r["value"])
+    sref = np.asarray(ref["sigma_xx"], dtype=float)
+    for r in rows:
+        if r not in ok:
+            r["force_error"] = r["sigma_error"] = float("nan")
+            continue
+        r["force_error"] = abs(r["cutting_force"] - ref["cutting_force"]) / abs(ref["cutting_force"])
+        s = np.asarray(r["sigma_xx"], dtype=float)
+        both = np.isfinite(s) & np.isfinite(sref)
+        r["sigma_error"] = (
+            float(np.sqrt(np.mean((s[both] - sref[both]) ** 2)) / np.sqrt(np.mean(sref[both] ** 2)))
+            if both.any()
+            else float("nan")
+        )
+    return ref
+
+
+def write_study(rows, ref, out, key):
+    """``study.csv`` and the work-precision PNG."""
+    import csv
+
+    cols = ["variant", key, "n_particles", "n_particles_final", "wall_time", "cutting_force", "force_error",
+            "sigma_error", "converged", "reused", "message", "directory"]  # fmt: skip
+    with open(os.path.join(out, "study.csv"), "w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(cols)
+        for r in rows:
+            w.writerow([r.get("value") if c == key else r.get(c, "") for c in cols])
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10.5, 4.0))
+    for ax, err, label in zip(axes, ("force_error", "sigma_error"), ("cutting force", "σxx at the sample points")):
+        for variant in sorted({r["variant"] for r in rows}):
+            pts = sorted(
+                (r["wall_time"], r[err], r["value"])
+                for r in rows
+                if r["variant"] == variant and r.get("converged") and np.isfinite(r.get(err, np.nan)) and r[err] > 0
+            )
+            if pts:
+                t, e, v = zip(*pts)
+                ax.loglog(t, e, "o-", label=variant.upper().replace("APFEM", "A-PFEM"))
+                for ti, ei, vi in pts:
+                    ax.annotate(f"{vi:g}", (ti, ei), fontsize=7, xytext=(3, 3), textcoords="offset points")
+        ax.set_xlabel("wall time [s]")
+        ax.set_ylabel(f"relative error, {label}")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8)
+    if ref is not None:
+        fig.suptitle(f"reference: {ref['variant']} at {key} = {ref['value']:g}", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "work_precision.png"), dpi=130)
+    plt.close(fig)
+
+
+def study(scene_path, key, values, variants, out, *, scheduler=None, workers=None):
+    """The whole study; returns ``(rows, reference)``."""
+    members = family(scene_path, key, values, variants)
+    rows = execute(members, out, scheduler=scheduler, workers=workers)
+    ref = add_errors(rows)
+    write_study(rows, ref, out, key)
+    return rows, ref

@@ -1,0 +1,44 @@
+"""The delaunay remesher: it reproduces a Delaunay shape, and survives triangle's hull-hole crash."""
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+
+from pfemkit.strategies import CloudScale
+from pfemkit.strategies.alpha_shape_2 import AlphaShape2
+from pfemkit.strategies.delaunay import DelaunayRemesher
+
+DATA = os.path.join(os.path.dirname(__file__), "data", "remesh_hull_holes.npz")
+
+
+def test_remesh_reproduces_a_shape_with_a_hole_and_ignores_free_particles():
+    rng = np.random.default_rng(5)
+    x, y = np.meshgrid(np.arange(30.0), np.arange(20.0))
+    pts = np.column_stack([x.ravel(), y.ravel()]) + rng.uniform(-0.15, 0.15, (600, 2))
+    hole = (pts[:, 0] > 9.5) & (pts[:, 0] < 19.5) & (pts[:, 1] > 6.5) & (pts[:, 1] < 12.5)
+    pts = np.vstack([pts[~hole], [[14.5, 9.5], [40.0, 40.0]]])  # a free particle in the hole, one far away
+    shape = AlphaShape2(alpha=1.3).detect(pts, CloudScale.of(pts))
+    assert len(pts) - 2 not in shape.triangles and len(pts) - 1 not in shape.triangles
+    mesh = DelaunayRemesher().remesh(pts, shape)
+    assert {tuple(sorted(t)) for t in mesh.tolist()} == {tuple(sorted(t)) for t in shape.triangles.tolist()}
+    p = pts[mesh]
+    signed = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 1, 1] - p[:, 0, 1]) * (p[:, 2, 0] - p[:, 0, 0])
+    assert np.all(signed > 0)  # counter-clockwise
+
+
+def test_hole_seeds_outside_the_hull_no_longer_reach_triangle():
+    """A real step's input that made triangle 20230923 segfault: seeds outside the hull are dropped."""
+    code = f"""
+import numpy as np, triangle
+from pfemkit.strategies.delaunay import _inside_hull
+z = np.load({DATA!r})
+holes = z["holes"][_inside_hull(z["vertices"], z["holes"])]
+out = triangle.triangulate({{"vertices": z["vertices"], "segments": z["segments"], "holes": holes}}, "pQ")
+print(len(out["triangles"]), len(out["vertices"]))
+"""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr  # a crash gives -11
+    n_tri, n_vert = map(int, done.stdout.split())
+    assert n_vert == 695 and n_tri > 1200

@@ -1,0 +1,95 @@
+"""The comparison and the work-precision study, on short runs."""
+
+import csv
+import os
+
+import numpy as np
+import pytest
+
+import pfemkit
+from pfemkit.studies.compare import claims, compare
+from pfemkit.studies.work_precision import family, interpolate, sample_points, study
+
+EXAMPLES = os.path.join(os.path.dirname(__file__), "..", "examples")
+SHORT = ["time.steps=20", "time.t_end=0.2", "output.every=10"]
+
+
+def test_interpolation_is_exact_for_linear_fields():
+    pts = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
+    tri = np.array([[0, 1, 2], [1, 3, 2]])
+    values = 2.0 + 3.0 * pts[:, 0] - pts[:, 1]
+    q = np.array([[0.2, 0.3], [0.9, 0.8], [2.0, 2.0]])
+    out = interpolate(pts, tri, values, q)
+    np.testing.assert_allclose(out[:2], 2.0 + 3.0 * q[:2, 0] - q[:2, 1])
+    assert np.isnan(out[2])
+
+
+def test_family_sets_the_variant_and_the_value():
+    runs = family(os.path.join(EXAMPLES, "cutting_apfem_alpha2.toml"), "domain.spacing", [0.2, 0.1], ["pfem", "apfem"])
+    assert [(r.variant, r.value) for r in runs] == [("pfem", 0.2), ("pfem", 0.1), ("apfem", 0.2), ("apfem", 0.1)]
+    assert runs[0].source["strategies"]["refine"] == "none"
+    assert runs[2].source["strategies"]["refine"]["kind"] == "gauss-point"  # the scene's own options kept
+    assert runs[3].source["domain"]["spacing"] == 0.1
+    assert len({r.source["name"] for r in runs}) == 4
+
+
+def test_claims_are_read_off_the_table():
+    rows = [
+        {"variant": "PFEM", "alpha_shape": "alpha-1", "roughness_final": 0.5, "poor_share_below_20deg": 0.2},
+        {"variant": "A-PFEM", "alpha_shape": "alpha-1", "roughness_final": 0.3, "poor_share_below_20deg": 0.25},
+    ]
+    (rough, rough_ok, _), (poor, poor_ok, _) = claims(rows)
+    assert "rougher" in rough and rough_ok
+    assert "poor" in poor and not poor_ok
+    holes = [
+        {"variant": "PFEM", "alpha_shape": "alpha-2", "spurious_holes_max": 2, "poor_share_below_20deg": 0.1},
+        {"variant": "A-PFEM", "alpha_shape": "alpha-2", "spurious_holes_max": 0, "poor_share_below_20deg": 0.0},
+    ]
+    (hole, hole_ok, _), (_, poor2_ok, _) = claims(holes)
+    assert "hole" in hole and hole_ok and poor2_ok
+
+
+@pytest.mark.slow
+def test_compare_writes_the_table_and_figures(tmp_path):
+    scenes = [
+        pfemkit.load_scene(os.path.join(EXAMPLES, name), SHORT)
+        for name in ("cutting_pfem_alpha1.toml", "cutting_apfem_alpha1.toml")
+    ]
+    rows, checked = compare(scenes, str(tmp_path))
+    assert [r["variant"] for r in rows] == ["PFEM", "A-PFEM"]
+    assert rows[0]["particles_final"] == rows[0]["particles_initial"] == 560
+    assert rows[1]["particles_final"] >= rows[1]["particles_initial"] == 693
+    for r in rows:
+        assert r["cutting_force_mean"] > 0 and abs(r["volume_drift_percent"]) < 1.0
+    for name in ("comparison.csv", "comparison.md", "volume.png", "sigma_xx.png", "force_and_time.png",
+                 "mesh_cutting-pfem-alpha1.png", "mesh_cutting-apfem-alpha1.png"):  # fmt: skip
+        assert (tmp_path / name).stat().st_size > 0, name
+    assert len(checked) == 2  # roughness and poor elements (alpha-1 pair)
+    # a rerun reuses both finished runs (same scene hash): nothing is simulated again
+    mtime = (tmp_path / "cutting-pfem-alpha1" / "history.csv").stat().st_mtime
+    compare(scenes, str(tmp_path))
+    assert (tmp_path / "cutting-pfem-alpha1" / "history.csv").stat().st_mtime == mtime
+
+
+@pytest.mark.slow
+def test_work_precision_study_on_a_local_cluster(tmp_path):
+    base = pfemkit.load_scene(os.path.join(EXAMPLES, "cutting_apfem_alpha2.toml"), SHORT).source
+    # short cuts on purpose; spacing 7 is larger than the workpiece: that member fails, the study goes on
+    spacings = [0.2, 0.16, 0.13, 0.1, 7.0]
+    out = str(tmp_path / "study")
+    rows, ref = study(base, "domain.spacing", spacings, ["pfem", "apfem"], out, workers=2)
+    assert len(rows) == 10
+    failed = [r for r in rows if not r["converged"]]
+    assert [r["value"] for r in failed] == [7.0, 7.0] and all("domain.spacing" in r["message"] for r in failed)
+    good = [r for r in rows if r["converged"]]
+    assert len(good) == 8
+    assert ref["variant"] == "pfem" and ref["value"] == 0.1 and ref["force_error"] == 0.0
+    with open(os.path.join(out, "study.csv"), newline="") as fh:
+        table = list(csv.DictReader(fh))
+    assert len(table) == 10 and os.path.getsize(os.path.join(out, "work_precision.png")) > 0
+    pfem = sorted((r["value"], r["wall_time"]) for r in good if r["variant"] == "pfem")
+    assert pfem[0][1] > pfem[-1][1]  # the finest run costs the most
+    # cached by scene hash: a second study reuses every finished run
+    again, _ = study(base, "domain.spacing", spacings, ["pfem", "apfem"], out, workers=2)
+    assert all(r["reused"] for r in again if r["converged"])
+    assert sample_points(np.array([[1.0, 0.5], [2.0, 0.5], [2.0, 1.0]])).shape == (6, 2)
