@@ -85,12 +85,13 @@ def test_set_swaps_the_boundary_detector(tmp_path):
     for name in ("alpha-2", "alpha-1"):
         out = tmp_path / name
         done = _pfemkit(["run", SCENE, "--out", str(out), "--quiet", *SHORT, "--set", f"strategies.boundary.kind={name}",
-                         "--set", "strategies.boundary.alpha=0.72"])  # fmt: skip
+                         "--set", "strategies.boundary.alpha=0.9"])  # fmt: skip
         assert done.returncode == 0, done.stderr
         runs[name] = (json.loads((out / "summary.json").read_text()), pfemkit.io.history.History.read_csv(out / "history.csv"))
     assert runs["alpha-1"][0]["strategies"]["boundary"] == "alpha-1 (pfemkit)"
     assert runs["alpha-2"][0]["strategies"]["boundary"] == "alpha-2 (pfemkit)"
-    # at alpha = 0.72 both keep the grid's right triangles (r = 0.707 h), but they judge distortion differently
+    # at alpha = 0.9 both keep the grid's right triangles (r = 0.707 h), but they judge distortion
+    # differently: alpha-2 drops elements near the tool within 12 steps, alpha-1 none
     assert (runs["alpha-1"][1]["n_elements"] != runs["alpha-2"][1]["n_elements"]).any()
 
 
