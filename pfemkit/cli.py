@@ -97,11 +97,12 @@ def _configure_logging(out, verbose):
 
 
 def _run(args):
-    from .driver import _prepare_output, simulate
+    from .driver import simulate
+    from .io.records import prepare_output
     from .scene import load_scene
 
     scene = load_scene(args.scene, args.set)
-    out = _prepare_output(args.out, args.overwrite)
+    out = prepare_output(args.out, args.overwrite)
     handlers = _configure_logging(out, args.verbose)
     try:
         print(

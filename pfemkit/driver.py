@@ -23,7 +23,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import __version__
 from .boundary import BoundaryConditions
 from .errors import PfemkitError
 from .fem import newton
@@ -32,7 +31,8 @@ from .fem.loads import boundary_edges
 from .fem.problem import StepProblem
 from .io.atomic import write_text
 from .io.history import History, HistoryWriter
-from .io.vtk import PVDWriter
+from .io.records import history_row, prepare_output, write_summary
+from .io.series import OutputSeries
 from .materials.state import MaterialState
 from .mesh_quality import min_angle
 from .particles import Particles
@@ -41,9 +41,6 @@ from .strategies.base import CloudScale, StepMesh
 from .transfer import element_to_particles, increments_to_particles, to_elements
 
 log = logging.getLogger(__name__)
-
-PHASES = ("detect", "remesh", "solve", "transfer", "refine")
-
 
 @dataclass(frozen=True)
 class MeshStep:
@@ -355,55 +352,6 @@ def _check_triangles(triangles, n, name):
         raise PfemkitError(f"remesher {name} returned node indices outside the particle cloud")
 
 
-def _point_data(particles, triangles, stress, areas):
-    s = stress
-    nodal = element_to_particles(
-        triangles, areas, np.column_stack([s[:, 0, 0], s[:, 1, 1], s[:, 0, 1], s[:, 2, 2], von_mises(s)]), len(particles)
-    )
-    pad = lambda a: np.column_stack([a, np.zeros(len(a))])  # noqa: E731  (ParaView wants 3-vectors)
-    return {
-        "displacement": pad(particles.displacement),
-        "velocity": pad(particles.v),
-        "sigma_xx": nodal[:, 0],
-        "sigma_yy": nodal[:, 1],
-        "sigma_xy": nodal[:, 2],
-        "sigma_zz": nodal[:, 3],
-        "von_mises": nodal[:, 4],
-        "pressure": -particles.pressure,
-        "eq_plastic_strain": particles.alpha,
-    }
-
-
-def _cell_data(stress, alpha):
-    return {
-        "sigma_xx": stress[:, 0, 0],
-        "sigma_yy": stress[:, 1, 1],
-        "sigma_xy": stress[:, 0, 1],
-        "sigma_zz": stress[:, 2, 2],
-        "von_mises": von_mises(stress),
-        "pressure": -np.trace(stress, axis1=1, axis2=2) / 3.0,
-        "eq_plastic_strain": alpha,
-    }
-
-
-def von_mises(stress):
-    """Von Mises equivalent of Cauchy stresses ``(M, 3, 3)``."""
-    dev = stress - np.trace(stress, axis1=1, axis2=2)[:, None, None] / 3.0 * np.eye(3)
-    return np.sqrt(1.5 * np.einsum("nij,nij->n", dev, dev))
-
-
-def _prepare_output(out, overwrite):
-    if out is None:
-        return None
-    out = os.fspath(out)
-    if os.path.exists(out) and not os.path.isdir(out):
-        raise PfemkitError(f"output path {out} exists and is not a directory")
-    if os.path.isdir(out) and os.listdir(out) and not overwrite:
-        raise PfemkitError(f"output directory {out} is not empty; pass --overwrite to replace its results")
-    os.makedirs(out, exist_ok=True)
-    return out
-
-
 def simulate(scene, out=None, *, overwrite=False, progress=None):
     """Run ``scene`` (a path, a dict or a :class:`~pfemkit.scene.Scene`).
 
@@ -414,7 +362,7 @@ def simulate(scene, out=None, *, overwrite=False, progress=None):
     ``converged = False`` and everything up to that step kept.
     """
     scene = load_scene(scene)
-    out = _prepare_output(out, overwrite)
+    out = prepare_output(out, overwrite)
     sim = Simulation(scene)
     history = History()
     start = clock.perf_counter()
@@ -422,7 +370,7 @@ def simulate(scene, out=None, *, overwrite=False, progress=None):
     triangles, stress = sim.initial_triangles, np.zeros((len(sim.initial_triangles), 3, 3))
     converged, message = True, "completed"
     steps, dt = scene.time.steps, scene.time.dt
-    series = _OutputSeries(out, scene) if (out and scene.output.vtk) else None
+    series = OutputSeries(out, scene) if (out and scene.output.vtk) else None
     if out:  # the validated input beside the results: a run can be reproduced and recognised
         write_text(os.path.join(out, "scene.json"), json.dumps(scene.source, indent=2, sort_keys=True, default=str) + "\n")
     writer = HistoryWriter(os.path.join(out, "history.csv"), history) if out else None
@@ -446,7 +394,7 @@ def simulate(scene, out=None, *, overwrite=False, progress=None):
             particles, triangles, stress = refined, mesh.triangles, outcome.stress
             if series and (step % scene.output.every == 0 or step == steps):
                 series.write(step, t1, particles, triangles, outcome, n_inserted)
-            row = _history_row(
+            row = history_row(
                 scene, step, t1, t1 - t0, particles, mesh, outcome, cutbacks, quality, n_inserted, n_relocated, times
             )
             now = clock.perf_counter()
@@ -463,118 +411,5 @@ def simulate(scene, out=None, *, overwrite=False, progress=None):
     finally:
         wall = clock.perf_counter() - start
         if out:
-            _write_summary(out, scene, history, particles, triangles, converged, message, wall)
+            write_summary(out, scene, history, particles, triangles, converged, message, wall)
     return SimulationResult(scene, history, particles, triangles, stress, converged, message, wall)
-
-
-class _OutputSeries:
-    """The three VTK series of a run: mesh, particle cloud, tool outline."""
-
-    def __init__(self, out, scene):
-        self.mesh = PVDWriter(out, scene.name)
-        self.cloud = PVDWriter(out, f"{scene.name}_particles")
-        self.tool = PVDWriter(out, f"{scene.name}_tool") if scene.tool is not None else None
-        self.tool_file = None
-        self.scene = scene
-
-    def write(self, step, t, particles, triangles, outcome, n_inserted=0):
-        areas = outcome.areas
-        alpha_e = to_elements(triangles, particles.state)[:, 5]
-        self.mesh.write(
-            step,
-            t,
-            particles.x,
-            triangles,
-            _point_data(particles, triangles, outcome.stress, areas),
-            _cell_data(outcome.stress, alpha_e),
-        )
-        in_mesh = np.zeros(len(particles), dtype=bool)
-        in_mesh[triangles] = True
-        in_mesh[len(particles) - n_inserted :] = True  # just inserted inside an element
-        pad = lambda a: np.column_stack([a, np.zeros(len(a))])  # noqa: E731
-        self.cloud.write_cells(
-            step,
-            t,
-            particles.x,
-            [("vertex", np.arange(len(particles))[:, None])],
-            {
-                "id": particles.ids.astype(float),
-                "displacement": pad(particles.displacement),
-                "velocity": pad(particles.v),
-                "eq_plastic_strain": particles.alpha,
-                "pressure": -particles.pressure,
-                "free": (~in_mesh).astype(float),
-            },
-        )
-        if self.tool is not None:
-            if self.tool_file is None:
-                v = self.scene.tool.vertices
-                loop = np.column_stack([np.arange(len(v)), np.roll(np.arange(len(v)), -1)])
-                self.tool_file = self.tool.write_cells(step, t, v, [("line", loop)], {})
-            else:
-                self.tool.add_existing(t, self.tool_file)
-
-
-def _history_row(scene, step, t, dt, particles, mesh, outcome, cutbacks, quality, n_inserted, n_relocated, times):
-    # free: particles of the step's cloud (before refinement) that no element of its mesh uses
-    n_free = len(particles) - n_inserted - len(np.unique(mesh.triangles))
-    row = {
-        "step": step,
-        "time": t,
-        "dt": dt,
-        "n_particles": len(particles),
-        "n_elements": len(mesh.triangles),
-        "volume": float(np.sum(outcome.areas)),
-        "newton_iterations": outcome.iterations,
-        "cutbacks": cutbacks,
-        "n_free_particles": int(n_free),
-        "n_dropped_elements": mesh.n_dropped,
-        "n_detached_elements": mesh.n_detached,
-        "n_inserted": n_inserted,
-        "n_relocated": n_relocated,
-        "min_angle": quality,
-        "tool_force_x": float(outcome.tool_force[0]),
-        "tool_force_y": float(outcome.tool_force[1]),
-        "contact_particles": outcome.contact_particles,
-        "max_penetration": outcome.penetration,
-        "augmentations": outcome.augmentations,
-    }
-    for phase in PHASES:
-        row[f"time_{phase}"] = float(times.get(phase, 0.0))
-    row["step_wall_time"] = row["wall_time"] = 0.0
-    for name, (rx, ry) in outcome.reactions.items():
-        row[f"reaction_{name}_x"] = float(rx)
-        row[f"reaction_{name}_y"] = float(ry)
-    for probe in scene.probes:
-        ux, uy = particles.displacement[probe.particle]
-        row[f"probe_{probe.name}_ux"] = float(ux)
-        row[f"probe_{probe.name}_uy"] = float(uy)
-    return row
-
-
-def scene_hash(scene):
-    """A digest of the validated scene input and the pfemkit version (identifies a run's inputs)."""
-    import hashlib
-
-    text = json.dumps(scene.source, sort_keys=True, default=str) + __version__
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
-
-
-def _write_summary(out, scene, history, particles, triangles, converged, message, wall):
-    summary = {
-        "scene": scene.name,
-        "scene_hash": scene_hash(scene),
-        "pfemkit_version": __version__,
-        "material": scene.material.name,
-        "formulation": scene.formulation.name,
-        "steps_requested": scene.time.steps,
-        "steps_completed": len(history),
-        "converged": converged,
-        "message": message,
-        "wall_time": wall,
-        "n_particles": len(particles),
-        "n_elements": int(len(triangles)),
-        "strategies": dict(scene.strategy_names),
-        "final_time": float(history["time"][-1]) if len(history) else 0.0,
-    }
-    write_text(os.path.join(out, "summary.json"), json.dumps(summary, indent=2) + "\n")

@@ -161,7 +161,8 @@ def write_table(rows, out):
 
 def run_scenes(paths, out, *, rerun=False, progress_factory=None):
     """Run every scene into ``out/<name>`` (or reuse a finished run with the same scene hash)."""
-    from ..driver import scene_hash, simulate
+    from ..driver import simulate
+    from ..io.records import scene_hash
     from ..scene import load_scene
 
     records = []

@@ -95,7 +95,8 @@ def run_member(source, directory):
 
     Executed on a Dask worker: it only takes and returns plain data.
     """
-    from ..driver import scene_hash, simulate
+    from ..driver import simulate
+    from ..io.records import scene_hash
     from ..scene import load_scene
     from .compare import steady_window
     from .runs import RunRecord
@@ -141,7 +142,7 @@ def execute(members, out, *, scheduler=None, workers=None):
         from ..errors import PfemkitError
 
         raise PfemkitError("the study needs Dask distributed: pip install 'pfemkit[study]'") from exc
-    from ..driver import scene_hash
+    from ..io.records import scene_hash
     from ..scene import load_scene
 
     os.makedirs(os.path.join(out, "runs"), exist_ok=True)

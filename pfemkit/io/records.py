@@ -1,0 +1,92 @@
+"""A run's records: the output directory, the history rows, ``summary.json``, the scene hash."""
+
+import json
+import os
+
+import numpy as np
+
+from .. import __version__
+from ..errors import PfemkitError
+from .atomic import write_text
+
+PHASES = ("detect", "remesh", "solve", "transfer", "refine")
+
+
+def prepare_output(out, overwrite):
+    """Create ``out`` (``None`` passes through); a non-empty one needs ``overwrite``."""
+    if out is None:
+        return None
+    out = os.fspath(out)
+    if os.path.exists(out) and not os.path.isdir(out):
+        raise PfemkitError(f"output path {out} exists and is not a directory")
+    if os.path.isdir(out) and os.listdir(out) and not overwrite:
+        raise PfemkitError(f"output directory {out} is not empty; pass --overwrite to replace its results")
+    os.makedirs(out, exist_ok=True)
+    return out
+
+
+def history_row(scene, step, t, dt, particles, mesh, outcome, cutbacks, quality, n_inserted, n_relocated, times):
+    """One ``history.csv`` row (the wall-time columns are filled in by the caller)."""
+    # free: particles of the step's cloud (before refinement) that no element of its mesh uses
+    n_free = len(particles) - n_inserted - len(np.unique(mesh.triangles))
+    row = {
+        "step": step,
+        "time": t,
+        "dt": dt,
+        "n_particles": len(particles),
+        "n_elements": len(mesh.triangles),
+        "volume": float(np.sum(outcome.areas)),
+        "newton_iterations": outcome.iterations,
+        "cutbacks": cutbacks,
+        "n_free_particles": int(n_free),
+        "n_dropped_elements": mesh.n_dropped,
+        "n_detached_elements": mesh.n_detached,
+        "n_inserted": n_inserted,
+        "n_relocated": n_relocated,
+        "min_angle": quality,
+        "tool_force_x": float(outcome.tool_force[0]),
+        "tool_force_y": float(outcome.tool_force[1]),
+        "contact_particles": outcome.contact_particles,
+        "max_penetration": outcome.penetration,
+        "augmentations": outcome.augmentations,
+    }
+    for phase in PHASES:
+        row[f"time_{phase}"] = float(times.get(phase, 0.0))
+    row["step_wall_time"] = row["wall_time"] = 0.0
+    for name, (rx, ry) in outcome.reactions.items():
+        row[f"reaction_{name}_x"] = float(rx)
+        row[f"reaction_{name}_y"] = float(ry)
+    for probe in scene.probes:
+        ux, uy = particles.displacement[probe.particle]
+        row[f"probe_{probe.name}_ux"] = float(ux)
+        row[f"probe_{probe.name}_uy"] = float(uy)
+    return row
+
+
+def scene_hash(scene):
+    """A digest of the validated scene input and the pfemkit version (identifies a run's inputs)."""
+    import hashlib
+
+    text = json.dumps(scene.source, sort_keys=True, default=str) + __version__
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def write_summary(out, scene, history, particles, triangles, converged, message, wall):
+    """Write ``summary.json`` atomically."""
+    summary = {
+        "scene": scene.name,
+        "scene_hash": scene_hash(scene),
+        "pfemkit_version": __version__,
+        "material": scene.material.name,
+        "formulation": scene.formulation.name,
+        "steps_requested": scene.time.steps,
+        "steps_completed": len(history),
+        "converged": converged,
+        "message": message,
+        "wall_time": wall,
+        "n_particles": len(particles),
+        "n_elements": int(len(triangles)),
+        "strategies": dict(scene.strategy_names),
+        "final_time": float(history["time"][-1]) if len(history) else 0.0,
+    }
+    write_text(os.path.join(out, "summary.json"), json.dumps(summary, indent=2) + "\n")
