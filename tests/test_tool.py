@@ -24,6 +24,16 @@ def _tool(**kw):
     return RigidTool.from_geometry(**args)
 
 
+def _unit_square():
+    return RigidTool(
+        [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]],
+        rake_angle=None,
+        clearance_angle=None,
+        edge_radius=0.0,
+        depth_of_cut=None,
+    )
+
+
 @pytest.mark.parametrize("rake, clearance, radius", [(10.0, 7.0, 0.05), (-20.0, 5.0, 0.0), (30.0, 10.0, 0.1)])
 def test_geometry_angles_radius_and_placement(rake, clearance, radius):
     tool = _tool(rake_angle=rake, clearance_angle=clearance, edge_radius=radius)
@@ -46,13 +56,7 @@ def test_geometry_angles_radius_and_placement(rake, clearance, radius):
 
 
 def test_signed_distance_and_normal():
-    square = RigidTool(
-        [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]],
-        rake_angle=None,
-        clearance_angle=None,
-        edge_radius=0.0,
-        depth_of_cut=None,
-    )
+    square = _unit_square()
     near = square.closest(np.array([[0.5, 1.2], [0.5, 0.9], [1.3, 1.4], [0.2, 0.5]]))
     assert near.signed_distance == pytest.approx([0.2, -0.1, 0.5, -0.2])
     assert near.normal[0] == pytest.approx([0.0, 1.0])
@@ -63,13 +67,7 @@ def test_signed_distance_and_normal():
 
 
 def test_bad_elements_two_nodes_on_the_tool_and_centroid_inside():
-    square = RigidTool(
-        [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]],
-        rake_angle=None,
-        clearance_angle=None,
-        edge_radius=0.0,
-        depth_of_cut=None,
-    )
+    square = _unit_square()
     pts = np.array([[0.0, 0.5], [0.5, 1.0], [0.1, 0.9], [-0.5, 0.5], [0.5, 1.5]])
     tris = np.array(
         [

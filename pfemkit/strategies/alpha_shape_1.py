@@ -11,10 +11,9 @@ PFEM literature), because particles that come close during cutting would
 otherwise drive it to zero.
 """
 
-import math
-
 from .base import BoundaryDetector, Shape
 from .delaunay import circumradii, delaunay
+from .options import finite_number
 
 
 class AlphaShape1(BoundaryDetector):
@@ -24,9 +23,7 @@ class AlphaShape1(BoundaryDetector):
     """
 
     def __init__(self, *, alpha=1.3):
-        if not (isinstance(alpha, (int, float)) and math.isfinite(alpha) and alpha > 0):
-            raise ValueError(f"alpha must be a positive number, got {alpha!r}")
-        self.alpha = float(alpha)
+        self.alpha = finite_number("alpha", alpha, gt=0.0)
 
     def detect(self, points, scale):
         """Shape of ``points`` with the first step's ``scale.h_min``."""

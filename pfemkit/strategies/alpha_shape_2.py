@@ -9,12 +9,11 @@ local, so the cloud need not stay uniform. All Delaunay elements, the
 ones later dropped included, enter ``h_n``, as in the paper.
 """
 
-import math
-
 import numpy as np
 
 from .base import BoundaryDetector, Shape
 from .delaunay import circumradii, delaunay, shortest_edges
+from .options import finite_number
 
 
 def distortion_indices(points, triangles):
@@ -38,9 +37,7 @@ class AlphaShape2(BoundaryDetector):
     """
 
     def __init__(self, *, alpha=1.3):
-        if not (isinstance(alpha, (int, float)) and math.isfinite(alpha) and alpha > 0):
-            raise ValueError(f"alpha must be a positive number, got {alpha!r}")
-        self.alpha = float(alpha)
+        self.alpha = finite_number("alpha", alpha, gt=0.0)
 
     def detect(self, points, scale):
         """Shape of ``points``; ``scale`` is not used (the index is local)."""

@@ -31,11 +31,10 @@ Safeguards (each a constructor option):
 * the largest elements are served first.
 """
 
-import math
-
 import numpy as np
 
 from .base import Refiner
+from .options import finite_number, positive_integer
 
 
 class GaussPointInsertion(Refiner):
@@ -47,20 +46,11 @@ class GaussPointInsertion(Refiner):
     """
 
     def __init__(self, *, mu=1.03, min_distance=0.4, max_particles=None):
-        for name, value in (("mu", mu), ("min_distance", min_distance)):
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise ValueError(f"{name} must be a finite number, got {value!r}")
-        if mu <= 1.0:
-            raise ValueError(f"mu must be > 1, got {mu!r}")
-        if not 0.0 <= min_distance < 2.0:
+        self.mu = finite_number("mu", mu, gt=1.0)
+        self.min_distance = finite_number("min_distance", min_distance, ge=0.0)
+        if self.min_distance >= 2.0:
             raise ValueError(f"min_distance must be in [0, 2), got {min_distance!r}")
-        if max_particles is not None and (
-            isinstance(max_particles, bool) or not isinstance(max_particles, int) or max_particles < 1
-        ):
-            raise ValueError(f"max_particles must be a positive integer, got {max_particles!r}")
-        self.mu = float(mu)
-        self.min_distance = float(min_distance)
-        self.max_particles = max_particles
+        self.max_particles = None if max_particles is None else positive_integer("max_particles", max_particles)
 
     def grown(self, particles, mesh):
         """Indices of the mesh's elements larger than ``mu`` × their initial area, largest ratio first."""

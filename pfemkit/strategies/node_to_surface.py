@@ -21,19 +21,10 @@ The force tangent ``df/dx`` is exact for a particle on a face; at a vertex
 of the outline the change of normal is neglected.
 """
 
-import math
-
 import numpy as np
 
 from .base import ContactModel, ContactStep
-
-
-def _positive(name, value, *, allow_zero=False):
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ValueError(f"{name} must be a finite number, got {value!r}")
-    if value < 0 or (value == 0 and not allow_zero):
-        raise ValueError(f"{name} must be {'>= 0' if allow_zero else '> 0'}, got {value!r}")
-    return float(value)
+from .options import finite_number, positive_integer
 
 
 class NodeToSurface(ContactModel):
@@ -61,13 +52,11 @@ class NodeToSurface(ContactModel):
         if method not in self.METHODS:
             raise ValueError(f"method must be one of {', '.join(self.METHODS)}, got {method!r}")
         self.method = method
-        self.penalty = _positive("penalty", penalty)
-        self.friction = _positive("friction", friction, allow_zero=True)
-        self.penetration_tolerance = _positive("penetration_tolerance", penetration_tolerance)
-        if isinstance(max_augmentations, bool) or not isinstance(max_augmentations, int) or max_augmentations < 0:
-            raise ValueError(f"max_augmentations must be a non-negative integer, got {max_augmentations!r}")
-        self.max_augmentations = max_augmentations
-        self.slip_regularization = _positive("slip_regularization", slip_regularization)
+        self.penalty = finite_number("penalty", penalty, gt=0.0)
+        self.friction = finite_number("friction", friction, ge=0.0)
+        self.penetration_tolerance = finite_number("penetration_tolerance", penetration_tolerance, gt=0.0)
+        self.max_augmentations = positive_integer("max_augmentations", max_augmentations, allow_zero=True)
+        self.slip_regularization = finite_number("slip_regularization", slip_regularization, gt=0.0)
 
     def begin_step(self, tool, x_n, candidates, *, spacing, modulus):
         """The contact of one step for the particles ``candidates`` (indices into ``x_n``)."""

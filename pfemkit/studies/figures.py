@@ -101,10 +101,7 @@ def write_figures(records, out, *, picture_steps=None):
     ax.set_ylabel("workpiece area [mm²]")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    paths.append(os.path.join(out, "volume.png"))
-    fig.savefig(paths[-1], dpi=130)
-    plt.close(fig)
+    paths.append(_save(plt, fig, os.path.join(out, "volume.png")))
     # Fig. 9: cutting force against step, and computation time
     fig, (a, b) = plt.subplots(1, 2, figsize=(11.0, 4.0))
     for run in records:
@@ -120,11 +117,15 @@ def write_figures(records, out, *, picture_steps=None):
     for axis in (a, b):
         axis.grid(alpha=0.3)
         axis.legend(fontsize=8)
-    fig.tight_layout()
-    paths.append(os.path.join(out, "force_and_time.png"))
-    fig.savefig(paths[-1], dpi=130)
-    plt.close(fig)
+    paths.append(_save(plt, fig, os.path.join(out, "force_and_time.png")))
     return paths
+
+
+def _save(plt, fig, path):
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
 
 
 def _chosen(frames, run, picture_steps):
