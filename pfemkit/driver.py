@@ -194,9 +194,6 @@ class Simulation:
             )
         guess = None
         iterations, residuals, augmentations = 0, [], 0
-        force_floor = self.force_floor
-        if contact is not None:  # round-off in k * x: the same 1e-5 margin as for the moduli
-            force_floor = max(force_floor, 1e-5 * contact.stiffness * self.length)
         while True:
             problem = StepProblem(
                 system,
@@ -206,7 +203,7 @@ class Simulation:
                 bc.dead_load(t1),
                 bc.follower_loads(t1, tri),
                 self.length,
-                force_floor,
+                self.force_floor,
                 contact,
             )
             if guess is None:

@@ -3,6 +3,13 @@
 import numpy as np
 
 
+def triangle_areas(points, triangles):
+    """Unsigned areas ``(M,)`` of the triangles."""
+    p = points[triangles]
+    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    return 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+
+
 def interior_angles(points, triangles):
     """Interior angles ``(M, 3)`` in degrees; angle ``k`` sits at corner ``k``."""
     p = points[triangles]

@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .materials.state import MaterialState
+from .mesh_quality import triangle_areas
 
 
 @dataclass(frozen=True)
@@ -33,9 +34,7 @@ class Particles:
     def at_rest(cls, points, triangles):
         """Undeformed particles at ``points (N, 2)``, the nodes of the initial mesh ``triangles``."""
         n = len(points)
-        p = points[triangles]
-        e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
-        area = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+        area = triangle_areas(points, triangles)
         total = np.bincount(triangles.ravel(), weights=np.repeat(area, 3), minlength=n)
         count = np.bincount(triangles.ravel(), minlength=n)
         mean_area = float(area.mean()) if len(area) else 0.0

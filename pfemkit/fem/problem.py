@@ -13,7 +13,8 @@ class StepProblem:
     ``pressures`` a list of ``(edges, magnitude)`` follower loads acting on
     the deformed configuration ``x_n + du``; ``contact`` a
     :class:`~pfemkit.strategies.ContactStep` (or ``None``) whose forces
-    depend on the current positions too.
+    depend on the current positions too; its stiffness raises the
+    residual's round-off floor ``force_floor``.
     """
 
     def __init__(self, system, x_n, fixed_dofs, fixed_values, dead, pressures, length, force_floor, contact=None):
@@ -21,7 +22,9 @@ class StepProblem:
         self.x_n = x_n
         self.n_u = system.n_u
         self.length = length
-        self.force_floor = force_floor
+        # round-off in k * x of a stiff contact: the same 1e-5 margin as for the moduli
+        stiffness = contact.stiffness if contact is not None else 0.0
+        self.force_floor = max(force_floor, 1e-5 * stiffness * length)
         self.fixed = np.asarray(fixed_dofs, dtype=np.int64)
         self.fixed_values = np.asarray(fixed_values, dtype=float)
         mask = np.ones(system.n_dofs, dtype=bool)

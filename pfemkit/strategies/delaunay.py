@@ -11,6 +11,7 @@ import logging
 
 import numpy as np
 
+from ..mesh_quality import triangle_areas
 from .base import Remesher
 
 log = logging.getLogger(__name__)
@@ -36,8 +37,7 @@ def circumradii(points, triangles):
     a = np.linalg.norm(p[:, 1] - p[:, 2], axis=1)
     b = np.linalg.norm(p[:, 2] - p[:, 0], axis=1)
     c = np.linalg.norm(p[:, 0] - p[:, 1], axis=1)
-    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
-    area = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+    area = triangle_areas(points, triangles)
     with np.errstate(divide="ignore", invalid="ignore"):
         r = a * b * c / (4.0 * area)
     return np.where(area > 0, r, np.inf)
