@@ -207,7 +207,8 @@ class Simulation:
                 contact,
             )
             if guess is None:
-                guess = newton.predict(problem, system.initial_guess(particles.pressure[active]))
+                start_guess = system.initial_guess(particles.pressure[active])
+                guess = newton.predict(problem, start_guess, self._extrapolated(start_guess, x_n, particles.v[active], t1 - t0))
             result = newton.solve(problem, problem.start(guess), self.scene.solver)
             iterations += result.iterations
             residuals += result.residuals
@@ -276,6 +277,21 @@ class Simulation:
             augmentations,
             {"solve": solved - start, "transfer": done - solved},
         )
+
+    def _extrapolated(self, start_guess, x_n, velocity, dt):
+        """The increment at the particles' last velocity, kept out of the tool.
+
+        In steady cutting consecutive steps are nearly alike, so this guess is
+        often within a few Newton iterations of the solution; a particle that
+        would cross the tool is put back on its outline, where the step's
+        contact leaves it.
+        """
+        guess = start_guess.copy()
+        x = x_n + velocity * dt
+        if self.tool is not None:
+            x = self.tool.pushed_out(x)
+        guess[: len(x_n) * 2] = (x - x_n).ravel()
+        return guess
 
     def advance(self, particles, triangles, t0, t1, depth=0):
         """Advance over ``[t0, t1]``, halving the step on failure; return ``(outcome, cutbacks)``.

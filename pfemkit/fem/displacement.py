@@ -10,12 +10,11 @@ locks under isochoric flow; see :mod:`pfemkit.fem.mixed_up`.
 from dataclasses import dataclass
 
 import numpy as np
-from skfem import asm
 
 from ..materials.neo_hookean import volumetric_pressure
+from .assembly import P1Assembler
 from .evaluation import Evaluation, checked_jacobian, head_state
-from .forms import internal_force, material_tangent
-from .kinematics import det2, embed_plane_strain, inv_transpose2, to_field
+from .kinematics import det2, embed_plane_strain, inv_transpose2
 from .tangent import evaluate
 
 
@@ -38,7 +37,8 @@ class DisplacementSystem:
 
     def __init__(self, bases, material, state):
         self.bases, self.material, self.state = bases, material, state
-        self.n_u = bases.vector.N
+        self.assembler = P1Assembler(bases)
+        self.n_u = self.assembler.n_u
         self.n_dofs = self.n_u
 
     def initial_guess(self, pressure):
@@ -54,10 +54,11 @@ class DisplacementSystem:
 
     def evaluate(self, z, tangent=True):
         """Internal force (and tangent) at the trial increment ``z``."""
-        f2 = self.bases.deformation_gradient(z)
+        asm = self.assembler
+        f2 = asm.deformation_gradient(z)
         j = checked_jacobian(f2)
         m = f2.shape[0]
         (P,), derivatives, (sigma, new) = evaluate(self._piola, f2, self.state, tangent=tangent)
-        K = None if derivatives is None else asm(material_tangent, self.bases.vector, A=to_field(derivatives[0]))
-        force = asm(internal_force, self.bases.vector, P=to_field(P))
+        K = None if derivatives is None else asm.matrix(asm.uu_blocks(derivatives[0]))
+        force = asm.internal_force(P)
         return Evaluation(force, K, sigma[:m].real, head_state(new, m), j)

@@ -18,13 +18,11 @@ step: it is not state carried by the particles.
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
-from skfem import asm
 
 from ..materials.neo_hookean import volumetric_pressure
+from .assembly import P1Assembler
 from .evaluation import Evaluation, checked_jacobian, head_state
-from .forms import internal_force, material_tangent, scalar_source, scalar_vector, vector_scalar
-from .kinematics import det2, embed_plane_strain, inv_transpose2, to_field
+from .kinematics import det2, embed_plane_strain, inv_transpose2
 from .tangent import evaluate
 
 
@@ -53,13 +51,15 @@ class MixedUPSystem:
 
     def __init__(self, bases, material, state, stabilization):
         self.bases, self.material, self.state = bases, material, state
-        self.n_u = bases.vector.N
-        self.n_dofs = self.n_u + bases.scalar.N
+        self.assembler = P1Assembler(bases, pressure=True)
+        self.n_u = self.assembler.n_u
+        self.n_dofs = self.assembler.n_dofs
         kappa, mu = material.bulk_modulus, material.shear_modulus
         self.h = float(np.sqrt(np.mean(bases.areas)))
-        exact, projected = bases.pressure_masses()
+        exact, projected = self.assembler.pressure_mass_blocks()
         stab = stabilization * kappa / mu
-        self.K_pp = (-(exact + stab * (exact - projected)) / self.h).tocsr()
+        self.pp_blocks = -(exact + stab * (exact - projected)) / self.h
+        self.K_pp = self.assembler.matrix(np.zeros((len(exact), 6, 6)), pp=self.pp_blocks)[self.n_u :, self.n_u :]
 
     def initial_guess(self, pressure):
         """Zero increment and the particles' last pressure."""
@@ -79,20 +79,17 @@ class MixedUPSystem:
     def evaluate(self, z, tangent=True):
         """Internal force (and tangent) at the trial ``z = [du, p]``."""
         du, p = z[: self.n_u], z[self.n_u :]
-        f2 = self.bases.deformation_gradient(du)
+        asm = self.assembler
+        f2 = asm.deformation_gradient(du)
         j = checked_jacobian(f2)
         m = f2.shape[0]
-        p_c = np.asarray(self.bases.scalar.interpolate(p))[:, 0]
+        p_c = asm.centroid_values(p)
         (P, g), derivatives, (sigma, new) = evaluate(self._piola, f2, self.state, p_c, tangent=tangent)
-        vec, sca = self.bases.vector, self.bases.scalar
-        f_u = asm(internal_force, vec, P=to_field(P))
-        f_p = asm(scalar_source, sca, g=g[:, None]) / self.h + self.K_pp @ p
+        f_u = asm.internal_force(P)
+        f_p = asm.nodal_source(g) / self.h + self.K_pp @ p
         K = None
         if tangent:
             A, C = derivatives
             B = j[:, None, None] * inv_transpose2(f2)
-            K_uu = asm(material_tangent, vec, A=to_field(A))
-            K_up = asm(vector_scalar, sca, vec, B=to_field(B))
-            K_pu = asm(scalar_vector, vec, sca, C=to_field(C)) / self.h
-            K = sp.bmat([[K_uu, K_up], [K_pu, self.K_pp]], format="csr")
+            K = asm.matrix(asm.uu_blocks(A), asm.up_blocks(B), asm.pu_blocks(C) / self.h, self.pp_blocks)
         return Evaluation(np.concatenate([f_u, f_p]), K, sigma[:m].real, head_state(new, m), j)

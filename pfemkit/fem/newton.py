@@ -40,7 +40,7 @@ def _norm(problem, ev, z):
     return r, float(np.linalg.norm(r[problem.free]))
 
 
-def predict(problem, guess):
+def predict(problem, guess, extrapolated=None):
     """Linearised predictor from the start of the step.
 
     Imposing the prescribed increments on the boundary particles alone puts
@@ -53,6 +53,22 @@ def predict(problem, guess):
     plain = problem.start(guess)
     if not np.any(problem.fixed_values):
         return plain
+    linear = _linear_predictor(problem, guess, plain)
+    if extrapolated is None:
+        return linear
+    candidates = [linear, problem.start(extrapolated)]
+    norms = []
+    for z in candidates:
+        try:
+            ev = problem.evaluate(z, tangent=False)
+            norms.append(_norm(problem, ev, z)[1])
+        except InadmissibleState:
+            norms.append(np.inf)
+    log.debug("predictor |R|: linear %.3e, extrapolated %.3e", *norms)
+    return candidates[int(np.argmin(norms))] if np.isfinite(min(norms)) else plain
+
+
+def _linear_predictor(problem, guess, plain):
     z = guess.copy()
     z[problem.fixed] = 0.0
     try:
@@ -131,6 +147,11 @@ def _line_search(problem, z, dz, rnorm, options):
     full step far off, and the admissible rule then cycles.
 
     ``none``: always the full step.
+
+    The full step is evaluated with its tangent, since near the solution it
+    is the one taken; shorter trials are evaluated without (a complex-step
+    tangent costs four stress updates) and the accepted one is evaluated
+    again with it.
     """
     kind = options.line_search
     steps = [1.0] + ([0.5**k for k in range(1, 11)] if kind != "none" else [])
@@ -138,7 +159,7 @@ def _line_search(problem, z, dz, rnorm, options):
     for s in steps:
         trial = z + s * dz
         try:
-            ev = problem.evaluate(trial, tangent=True)
+            ev = problem.evaluate(trial, tangent=s == 1.0)
         except InadmissibleState as exc:
             log.debug("line search s=%.3g inadmissible: %s", s, exc)
             continue
@@ -148,10 +169,16 @@ def _line_search(problem, z, dz, rnorm, options):
         if kind != "residual" or rn < rnorm:
             if s < 1.0:
                 log.debug("line search accepted s=%.3g", s)
-            return trial, ev, R, rn, s
+            return _with_tangent(problem, trial, ev, R, rn, s)
         if best is None or rn < best[3]:
             best = (trial, ev, R, rn, s)
     if best is not None:
         log.debug("line search: no length decreases |R|; taking s=%.3g", best[4])
-        return best
+        return _with_tangent(problem, *best)
     return z, None, None, np.inf, 0.0
+
+
+def _with_tangent(problem, trial, ev, R, rn, s):
+    if ev.tangent is None:
+        ev = problem.evaluate(trial, tangent=True)
+    return trial, ev, R, rn, s

@@ -30,14 +30,13 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-from skfem import asm
 
 from ..errors import InadmissibleState
 from ..materials.neo_hookean import volumetric_pressure, volumetric_stiffness
 from ..meshing import orient_ccw
+from .assembly import P1Assembler
 from .evaluation import Evaluation, checked_jacobian, head_state
-from .forms import internal_force, material_tangent
-from .kinematics import embed_plane_strain, inv_transpose2, to_field
+from .kinematics import embed_plane_strain, inv_transpose2
 from .tangent import evaluate
 
 # local (x_i, y_{i+1}) pairs of a triangle's area Hessian: d2a/dx_i dy_j = +1/2 for j = i+1
@@ -62,11 +61,12 @@ class NodalPressureSystem:
 
     def __init__(self, bases, material, state, nodal_Je):
         self.bases, self.material, self.state = bases, material, state
+        self.assembler = P1Assembler(bases)
         self.x_n = bases.mesh.p.T.copy()
         # skfem may reorder an element's nodes; signed areas need them counter-clockwise
         self.tri = orient_ccw(self.x_n, bases.mesh.t.T.copy())
         self.n_nodes = self.x_n.shape[0]
-        self.n_u = bases.vector.N
+        self.n_u = self.assembler.n_u
         self.n_dofs = self.n_u
         m = self.tri.shape[0]
         rows = self.tri.ravel()
@@ -118,7 +118,7 @@ class NodalPressureSystem:
 
     def evaluate(self, z, tangent=True):
         """Internal force (and tangent) at the trial increment ``z``."""
-        f2 = self.bases.deformation_gradient(z)
+        f2 = self.assembler.deformation_gradient(z)
         j = checked_jacobian(f2)
         m = f2.shape[0]
         x = self.x_n + z.reshape(-1, 2)
@@ -133,12 +133,12 @@ class NodalPressureSystem:
         Je_e_n = self.state.Je
         (P,), derivatives, (s, new) = evaluate(self._deviatoric_piola, f2, self.state, Je_e_n, tangent=tangent)
         g = self._area_gradient(x)
-        force = asm(internal_force, self.bases.vector, P=to_field(P))
+        force = self.assembler.internal_force(P)
         np.add.at(force, self.edofs, p_bar[:, None] * g)
         K = None
         if tangent:
             n = self.n_u
-            K_dev = asm(material_tangent, self.bases.vector, A=to_field(derivatives[0]))
+            K_dev = self.assembler.matrix(self.assembler.uu_blocks(derivatives[0]))
             G = sp.csr_matrix((g.ravel(), (self._g_rows, self.edofs.ravel())), shape=(m, n))
             BG = (self.B @ G).tocsr()
             weight = volumetric_stiffness(Je_nodes, kappa) * self.Je_n / self.V

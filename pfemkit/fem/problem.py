@@ -42,10 +42,12 @@ class StepProblem:
         return z
 
     def _external(self, z):
-        if self._loads is not None and self._loads[0] is z:
+        # residual and jacobian of one iterate share it; compared by value, as callers may
+        # modify an iterate in place between the two
+        if self._loads is not None and np.array_equal(self._loads[0], z):
             return self._loads[1]
         loads = self._compute_external(z)
-        self._loads = (z, loads)  # residual and jacobian of one iterate share it
+        self._loads = (z.copy(), loads)
         return loads
 
     def _compute_external(self, z):
