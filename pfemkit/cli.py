@@ -1,13 +1,15 @@
 """Command line: ``pfemkit run | validate | plugins | compare | study``.
 
 Exit codes: 0 success, 2 invalid input (scene, options, output directory),
-3 the solver stopped (results up to the last converged step are kept).
+3 the solver stopped (results up to the last converged step are kept),
+130 / 143 interrupted by SIGINT / SIGTERM (likewise; ``run --resume`` continues).
 """
 
 import argparse
 import logging
 import math
 import os
+import signal
 import sys
 import time
 
@@ -24,7 +26,9 @@ def _parser():
     run.add_argument("scene", help="scene file (TOML)")
     run.add_argument("--out", required=True, help="output directory")
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scene key")
-    run.add_argument("--overwrite", action="store_true", help="replace results in a non-empty output directory")
+    again = run.add_mutually_exclusive_group()
+    again.add_argument("--overwrite", action="store_true", help="replace results in a non-empty output directory")
+    again.add_argument("--resume", action="store_true", help="continue the run in --out after its last checkpoint")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.add_argument("-v", "--verbose", action="store_true", help="log Newton iterations to stderr too")
 
@@ -82,10 +86,24 @@ class ProgressBar:
         self.stream.flush()
 
 
-def _configure_logging(out, verbose):
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised like Ctrl-C so that a run closes its files and keeps its checkpoint."""
+
+
+def _terminate(signum, frame):
+    raise Terminated("SIGTERM")
+
+
+def _main_thread():
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
+
+
+def _configure_logging(out, verbose, append=False):
     root = logging.getLogger("pfemkit")
     root.setLevel(logging.DEBUG)
-    handler = logging.FileHandler(os.path.join(out, "run.log"), mode="w", encoding="utf-8")
+    handler = logging.FileHandler(os.path.join(out, "run.log"), mode="a" if append else "w", encoding="utf-8")
     handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
     handler.setLevel(logging.DEBUG)
     root.addHandler(handler)
@@ -102,16 +120,28 @@ def _run(args):
     from .scene import load_scene
 
     scene = load_scene(args.scene, args.set)
-    out = prepare_output(args.out, args.overwrite)
-    handlers = _configure_logging(out, args.verbose)
+    if args.resume:
+        from .io.checkpoint import load_checkpoint
+
+        if not os.path.isdir(args.out):
+            raise PfemkitError(f"cannot resume: output directory {args.out} does not exist")
+        load_checkpoint(args.out)  # refuse before the log of the earlier run is touched
+    out = prepare_output(args.out, args.overwrite or args.resume)
+    handlers = _configure_logging(out, args.verbose, append=args.resume)
+    previous = signal.signal(signal.SIGTERM, _terminate) if _main_thread() else None
     try:
         print(
             f"pfemkit {__version__}: scene '{scene.name}', {len(scene.domain.points)} particles, "
-            f"{len(scene.domain.triangles)} elements, {scene.time.steps} steps -> {out}",
+            f"{len(scene.domain.triangles)} elements, {scene.time.steps} steps -> {out}"
+            + (" (resuming)" if args.resume else ""),
             file=sys.stderr,
         )
-        result = simulate(scene, out, overwrite=True, progress=None if args.quiet else ProgressBar())
+        result = simulate(
+            scene, out, overwrite=True, resume=args.resume, progress=None if args.quiet else ProgressBar()
+        )
     finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
         for h in handlers:
             logging.getLogger("pfemkit").removeHandler(h)
             h.close()
@@ -224,9 +254,11 @@ def main(argv=None):
     except PfemkitError as exc:
         print(f"pfemkit: error: {exc}", file=sys.stderr)
         return exc.exit_code if exc.exit_code != 1 else 2
-    except KeyboardInterrupt:
-        print("pfemkit: interrupted; results written so far are kept", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        signame = "SIGTERM" if isinstance(exc, Terminated) else "SIGINT"
+        hint = " (pfemkit run ... --resume continues it)" if args.command == "run" else ""
+        print(f"pfemkit: interrupted by {signame}; results up to the last completed step are kept{hint}", file=sys.stderr)
+        return 143 if signame == "SIGTERM" else 130
     except BrokenPipeError:  # output piped into e.g. head: not an error
         sys.stdout = open(os.devnull, "w")
         return 0

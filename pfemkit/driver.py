@@ -19,7 +19,7 @@ import json
 import logging
 import os
 import time as clock
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -31,7 +31,9 @@ from .fem.loads import boundary_edges
 from .fem.problem import StepProblem
 from .io.atomic import write_text
 from .io.history import History, HistoryWriter
-from .io.records import history_row, prepare_output, write_summary
+from .io.checkpoint import FILENAME as CHECKPOINT
+from .io.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
+from .io.records import history_row, prepare_output, resume_hash, write_summary
 from .io.series import OutputSeries
 from .materials.state import MaterialState
 from .mesh_quality import min_angle
@@ -69,6 +71,8 @@ class StepOutcome:
     penetration: float
     augmentations: int
     times: dict
+    substeps: int = 1
+    dt_min: float = 0.0  # the shortest substep (0: the whole step)
 
 
 @dataclass
@@ -221,7 +225,7 @@ class Simulation:
                 " ".join(f"{r:.2e}" for r in result.residuals),
             )
             if not result.converged:
-                raise StepFailed(result.reason)
+                raise StepFailed(result.reason + _where(problem, result, x_n))
             if contact is None:
                 break
             x_trial = x_n + result.z[: system.n_u].reshape(-1, 2)
@@ -260,6 +264,13 @@ class Simulation:
             tool_force = -fc.sum(axis=0)
             contact_particles = int(np.count_nonzero(np.any(fc != 0.0, axis=1)))
             penetration = contact.penetration(x1_local)
+            limit = self.scene.solver.max_penetration * self.scale.spacing
+            if penetration > limit:
+                deepest = x1_local[np.argmin(self.tool.closest(x1_local).signed_distance)]
+                raise StepFailed(
+                    f"contact penetration {penetration:.3g} exceeds solver.max_penetration "
+                    f"({limit:.3g}) at ({deepest[0]:.6g}, {deepest[1]:.6g})"
+                )
         moved = particles.updated(x=x1, state=state1, pressure=pressure1)
         done = clock.perf_counter()
         return StepOutcome(
@@ -293,44 +304,43 @@ class Simulation:
         guess[: len(x_n) * 2] = (x - x_n).ravel()
         return guess
 
-    def advance(self, particles, triangles, t0, t1, depth=0):
-        """Advance over ``[t0, t1]``, halving the step on failure; return ``(outcome, cutbacks)``.
+    def advance(self, particles, triangles, t0, t1):
+        """Advance over ``[t0, t1]`` in adaptive substeps; return ``(outcome, cutbacks)``.
 
-        The substeps keep the step's mesh: its connectivity is rebuilt once per step.
+        A substep that fails (no convergence, NaN, an inverted element, too
+        deep a penetration) is retried with half the length, down to the
+        floor ``(t1 - t0) / 2**solver.max_cutbacks``; after two easy substeps
+        in a row (at most half the iteration limit) the length doubles again,
+        up to the step. The substeps keep the step's mesh: its connectivity
+        is rebuilt once per step. At the floor :class:`StepFailed` names the
+        substep, the condition and, where known, the place.
         """
-        attempt = clock.perf_counter()
-        try:
-            return self.solve(particles, triangles, t0, t1), 0
-        except StepFailed as exc:
-            if depth >= self.scene.solver.max_cutbacks:
-                raise StepFailed(
-                    f"{exc} in substep t = {t0:.6g} .. {t1:.6g} (after {depth} cutbacks)"
-                ) from None
-            log.warning("t=%.6g: %s; cutting the step in half", t0, exc)
-        wasted = clock.perf_counter() - attempt  # the failed solve counts as solve time
-        mid = 0.5 * (t0 + t1)
-        first, c1 = self.advance(particles, triangles, t0, mid, depth + 1)
-        second, c2 = self.advance(first.particles, triangles, mid, t1, depth + 1)
-        times = {k: first.times.get(k, 0.0) + second.times.get(k, 0.0) for k in ("solve", "transfer")}
-        times["solve"] += wasted
-        return (
-            StepOutcome(
-                second.particles,
-                second.stress,
-                second.areas,
-                first.areas_start,
-                second.element_state,
-                first.iterations + second.iterations,
-                first.residuals + second.residuals,
-                second.reactions,
-                second.tool_force,
-                second.contact_particles,
-                second.penetration,
-                first.augmentations + second.augmentations,
-                times,
-            ),
-            1 + c1 + c2,
-        )
+        options = self.scene.solver
+        floor = (t1 - t0) / 2**options.max_cutbacks
+        easy_iterations = options.max_iterations // 2
+        parts, cutbacks, wasted = [], 0, 0.0
+        t, h, easy, current = t0, t1 - t0, 0, particles
+        while t1 - t > 1e-9 * (t1 - t0):
+            h = min(h, t1 - t)
+            attempt = clock.perf_counter()
+            try:
+                outcome = self.solve(current, triangles, t, t + h)
+            except StepFailed as exc:
+                wasted += clock.perf_counter() - attempt  # a failed solve counts as solve time
+                if h <= floor * (1.0 + 1e-9):
+                    raise StepFailed(
+                        f"{exc} in substep t = {t:.6g} .. {t + h:.6g} (dt {h:.3g} is the floor, "
+                        f"after {cutbacks} cutbacks)"
+                    ) from None
+                log.warning("t=%.6g: %s; cutting the substep to dt = %.3g", t, exc, h / 2)
+                h, easy, cutbacks = h / 2, 0, cutbacks + 1
+                continue
+            parts.append((h, outcome))
+            t, current = t + h, outcome.particles
+            easy = easy + 1 if outcome.iterations <= easy_iterations else 0
+            if easy >= 2 and h < t1 - t0:
+                h, easy = 2 * h, 0
+        return _combined([o for _, o in parts], wasted, min(h for h, _ in parts)), cutbacks
 
     # -- step 7 -----------------------------------------------------------------------
     def refine(self, before, after, mesh, outcome):
@@ -360,22 +370,59 @@ class Simulation:
         return refined, len(refined) - n, relocated, clock.perf_counter() - start
 
 
+def _where(problem, result, x_n):
+    """Where a failed solve is worst: the particle with the largest residual, if there is one."""
+    if result.evaluation is None:
+        return ""
+    r = problem.residual(result.evaluation, result.z)
+    r[problem.fixed] = 0.0
+    force = np.linalg.norm(r[: problem.n_u].reshape(-1, 2), axis=1)
+    if not np.any(np.isfinite(force)):
+        return ""
+    x = x_n[int(np.nanargmax(force))]
+    return f"; largest residual at particle ({x[0]:.6g}, {x[1]:.6g})"
+
+
+def _combined(outcomes, wasted, dt_min):
+    """One step's outcome from its substeps: the last one's end state, the sums of the counts."""
+    first, last = outcomes[0], outcomes[-1]
+    times = {k: sum(o.times.get(k, 0.0) for o in outcomes) for k in ("solve", "transfer")}
+    times["solve"] += wasted
+    return replace(
+        last,
+        areas_start=first.areas_start,
+        iterations=sum(o.iterations for o in outcomes),
+        residuals=[r for o in outcomes for r in o.residuals],
+        augmentations=sum(o.augmentations for o in outcomes),
+        times=times,
+        substeps=len(outcomes),
+        dt_min=dt_min,
+    )
+
+
 def _check_triangles(triangles, n, name):
     if len(triangles) and (triangles.min() < 0 or triangles.max() >= n):
         raise PfemkitError(f"remesher {name} returned node indices outside the particle cloud")
 
 
-def simulate(scene, out=None, *, overwrite=False, progress=None):
+def simulate(scene, out=None, *, overwrite=False, resume=False, progress=None):
     """Run ``scene`` (a path, a dict or a :class:`~pfemkit.scene.Scene`).
 
-    With ``out`` a directory, write ``history.csv``, ``summary.json`` and the
-    VTK series there (see :mod:`pfemkit.io.vtk`). ``progress(step, steps,
-    time, row)`` is called after every step. Returns a
-    :class:`SimulationResult`; a solver failure ends the run early with
-    ``converged = False`` and everything up to that step kept.
+    With ``out`` a directory, write ``history.csv``, ``summary.json``, the
+    VTK series (see :mod:`pfemkit.io.vtk`) and, after every step, a
+    checkpoint (:mod:`pfemkit.io.checkpoint`). A non-empty ``out`` is
+    refused unless ``overwrite`` (start again) or ``resume`` (continue after
+    the checkpoint's step; the scene may differ only in ``[solver]`` and
+    ``[output]``). ``progress(step, steps, time, row)`` is called after
+    every step. Returns a :class:`SimulationResult`; a solver failure ends
+    the run early with ``converged = False`` and everything up to the last
+    completed step kept. An interruption (``KeyboardInterrupt``, which the
+    CLI also raises for SIGTERM) is recorded in the summary and re-raised.
     """
     scene = load_scene(scene)
-    out = prepare_output(out, overwrite)
+    if resume and out is None:
+        raise PfemkitError("resume needs an output directory")
+    out = prepare_output(out, overwrite or resume)
     sim = Simulation(scene)
     history = History()
     start = clock.perf_counter()
@@ -383,13 +430,43 @@ def simulate(scene, out=None, *, overwrite=False, progress=None):
     triangles, stress = sim.initial_triangles, np.zeros((len(sim.initial_triangles), 3, 3))
     converged, message = True, "completed"
     steps, dt = scene.time.steps, scene.time.dt
+    first_step, earlier_wall = 1, 0.0
     series = OutputSeries(out, scene) if (out and scene.output.vtk) else None
+    if resume:
+        saved = load_checkpoint(out)
+        if saved.scene_hash != resume_hash(scene):
+            raise PfemkitError(
+                f"cannot resume in {out}: the scene differs from the checkpoint's beyond [solver] and [output]"
+            )
+        particles, triangles, stress, history = saved.particles, saved.triangles, saved.stress, saved.history
+        first_step, earlier_wall = saved.step + 1, saved.wall_time
+        if series:
+            series.restore(saved.series)
+        log.info("resuming after step %d of %d", saved.step, steps)
+    elif out and os.path.exists(os.path.join(out, CHECKPOINT)):
+        os.unlink(os.path.join(out, CHECKPOINT))  # an overwritten run's: never resume into it
     if out:  # the validated input beside the results: a run can be reproduced and recognised
         write_text(os.path.join(out, "scene.json"), json.dumps(scene.source, indent=2, sort_keys=True, default=str) + "\n")
     writer = HistoryWriter(os.path.join(out, "history.csv"), history) if out else None
+
+    def checkpoint(step, wall_time):
+        state = Checkpoint(
+            step=step,
+            scene_hash=resume_hash(scene),
+            particles=particles,
+            triangles=triangles,
+            stress=stress,
+            history=history,
+            series=series.state() if series else {},
+            wall_time=wall_time,
+        )
+        save_checkpoint(out, state)
+
+    if out and not resume:
+        checkpoint(0, 0.0)  # so that even a run stopped in its first step can be resumed
     log.info("strategies: %s", ", ".join(f"{k} = {v}" for k, v in scene.strategy_names.items()) or "none")
     try:
-        for step in range(1, steps + 1):
+        for step in range(first_step, steps + 1):
             t0, t1 = (step - 1) * dt, step * dt
             step_start = clock.perf_counter()
             try:
@@ -402,27 +479,40 @@ def simulate(scene, out=None, *, overwrite=False, progress=None):
             velocity = (outcome.particles.x - particles.x) / (t1 - t0)
             moved = outcome.particles.updated(v=velocity)
             refined, n_inserted, n_relocated, t_refine = sim.refine(particles, moved, mesh, outcome)
-            times = {**mesh.times, **outcome.times, "refine": t_refine}
             quality = min_angle(particles.x, mesh.triangles)
+            _check_finite(step, refined, outcome)
             particles, triangles, stress = refined, mesh.triangles, outcome.stress
+            output_start = clock.perf_counter()
             if series and (step % scene.output.every == 0 or step == steps):
                 series.write(step, t1, particles, triangles, outcome, n_inserted)
+            times = {**mesh.times, **outcome.times, "refine": t_refine, "output": clock.perf_counter() - output_start}
             row = history_row(
                 scene, step, t1, t1 - t0, particles, mesh, outcome, cutbacks, quality, n_inserted, n_relocated, times
             )
             now = clock.perf_counter()
-            row["step_wall_time"], row["wall_time"] = now - step_start, now - start
+            row["step_wall_time"], row["wall_time"] = now - step_start, earlier_wall + now - start
             history.append(row)
             if writer:
                 writer.flush()
+                checkpoint(step, row["wall_time"])
             if progress:
                 progress(step, steps, t1, row)
     except BaseException as exc:  # interrupted or crashed: say so in the summary, keep the files
         converged = False
-        message = "interrupted" if isinstance(exc, KeyboardInterrupt) else f"aborted: {type(exc).__name__}: {exc}"
+        if isinstance(exc, KeyboardInterrupt):
+            message = f"interrupted ({exc})" if str(exc) else "interrupted"
+        else:
+            message = f"aborted: {type(exc).__name__}: {exc}"
         raise
     finally:
-        wall = clock.perf_counter() - start
+        wall = earlier_wall + clock.perf_counter() - start
         if out:
             write_summary(out, scene, history, particles, triangles, converged, message, wall)
     return SimulationResult(scene, history, particles, triangles, stress, converged, message, wall)
+
+
+def _check_finite(step, particles, outcome):
+    """Refuse to record a step whose results are not finite (nothing NaN reaches the output)."""
+    for name, value in (("positions", particles.x), ("state", particles.state), ("stress", outcome.stress)):
+        if not np.all(np.isfinite(value)):
+            raise PfemkitError(f"step {step} produced non-finite particle {name}; nothing of it was written")

@@ -40,11 +40,13 @@ def polygon_mesh(vertices, spacing, min_angle=30.0):
     boundary = subdivide_polygon(v, spacing)
     n = len(boundary)
     segments = np.column_stack([np.arange(n), (np.arange(n) + 1) % n])
-    max_area = np.sqrt(3.0) / 4.0 * spacing**2
-    out = triangle.triangulate(
-        {"vertices": boundary, "segments": segments}, f"pq{min_angle:g}a{max_area:.17g}Q"
-    )
-    points, tris = out["vertices"], out["triangles"].astype(np.int64)
+    # meshed in units of the spacing, rounded, so that the cloud does not depend on the unit
+    # system: triangle's refinement of a symmetric outline breaks ties on the last bits
+    origin = boundary.min(axis=0)
+    scaled = np.round((boundary - origin) / spacing, 9)
+    max_area = np.sqrt(3.0) / 4.0
+    out = triangle.triangulate({"vertices": scaled, "segments": segments}, f"pq{min_angle:g}a{max_area:.17g}Q")
+    points, tris = origin + out["vertices"] * spacing, out["triangles"].astype(np.int64)
     log.info("meshed polygon: %d particles, %d elements", len(points), len(tris))
     return points, orient_ccw(points, tris)
 

@@ -9,7 +9,7 @@ from .. import __version__
 from ..errors import PfemkitError
 from .atomic import write_text
 
-PHASES = ("detect", "remesh", "solve", "transfer", "refine")
+PHASES = ("detect", "remesh", "solve", "transfer", "refine", "output")
 
 
 def prepare_output(out, overwrite):
@@ -20,7 +20,7 @@ def prepare_output(out, overwrite):
     if os.path.exists(out) and not os.path.isdir(out):
         raise PfemkitError(f"output path {out} exists and is not a directory")
     if os.path.isdir(out) and os.listdir(out) and not overwrite:
-        raise PfemkitError(f"output directory {out} is not empty; pass --overwrite to replace its results")
+        raise PfemkitError(f"output directory {out} is not empty; pass --overwrite to replace its results or --resume to continue them")
     os.makedirs(out, exist_ok=True)
     return out
 
@@ -38,6 +38,8 @@ def history_row(scene, step, t, dt, particles, mesh, outcome, cutbacks, quality,
         "volume": float(np.sum(outcome.areas)),
         "newton_iterations": outcome.iterations,
         "cutbacks": cutbacks,
+        "substeps": outcome.substeps,
+        "dt_min": outcome.dt_min,
         "n_free_particles": int(n_free),
         "n_dropped_elements": mesh.n_dropped,
         "n_detached_elements": mesh.n_detached,
@@ -68,6 +70,15 @@ def scene_hash(scene):
     import hashlib
 
     text = json.dumps(scene.source, sort_keys=True, default=str) + __version__
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def resume_hash(scene):
+    """A digest of the scene without ``[solver]`` and ``[output]``: what a resumed run must share."""
+    import hashlib
+
+    source = {k: v for k, v in scene.source.items() if k not in ("solver", "output")}
+    text = json.dumps(source, sort_keys=True, default=str) + __version__
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 

@@ -16,6 +16,22 @@ class OutputSeries:
         self.tool_file = None
         self.scene = scene
 
+    def state(self):
+        """The series' bookkeeping (JSON-ready), for a checkpoint."""
+        writers = {"mesh": self.mesh, "cloud": self.cloud, "tool": self.tool}
+        return {
+            "entries": {k: [list(e) for e in w.entries] for k, w in writers.items() if w is not None},
+            "tool_file": self.tool_file,
+        }
+
+    def restore(self, state):
+        """Continue the series recorded in ``state`` (see :meth:`state`), rewriting the indices."""
+        writers = {"mesh": self.mesh, "cloud": self.cloud, "tool": self.tool}
+        for key, entries in state.get("entries", {}).items():
+            if writers.get(key) is not None:
+                writers[key].restore([(float(t), f) for t, f in entries])
+        self.tool_file = state.get("tool_file")
+
     def write(self, step, t, particles, triangles, outcome, n_inserted=0):
         """Write one output step: the mesh with its fields, the cloud, the tool."""
         areas = outcome.areas

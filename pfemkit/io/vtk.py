@@ -34,6 +34,11 @@ class PVDWriter:
         """Write the triangle mesh of ``step`` at ``time`` and add it to the collection."""
         return self.write_cells(step, time, points, [("triangle", triangles)], point_data, cell_data)
 
+    def restore(self, entries):
+        """Start from ``entries`` ``[(time, file)]`` of an earlier run (resume) and rewrite the index."""
+        self.entries = list(entries)
+        self._write_index()
+
     def add_existing(self, time, filename):
         """List an already written file (relative to the directory) at ``time``."""
         self.entries.append((float(time), filename))

@@ -364,6 +364,7 @@ def _solver(reader):
         increment_tolerance=reader.number("increment_tolerance", gt=0.0, lt=1.0, default=d.increment_tolerance),
         line_search=_line_search(reader, d.line_search),
         max_cutbacks=reader.integer("max_cutbacks", ge=0, le=30, default=d.max_cutbacks),
+        max_penetration=reader.number("max_penetration", gt=0.0, default=d.max_penetration),
     )
     reader.done()
     return opts

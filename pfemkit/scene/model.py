@@ -125,6 +125,7 @@ class SolverOptions:
     increment_tolerance: float = 1e-10
     line_search: str = "auto"  # "auto" | "admissible" | "residual" | "none"; auto is resolved at load
     max_cutbacks: int = 6
+    max_penetration: float = 0.25  # fraction of the particle spacing
 
 
 @dataclass(frozen=True)

@@ -50,10 +50,10 @@ def read_tool(reader, domain):
         for key in ("rake_angle", "clearance_angle", "edge_radius", "depth_of_cut", "edge_x", "height"):
             if reader.has(key):
                 reader.fail_key(key, "does not apply to a polygon tool")
-        if abs(signed_area(vertices)) <= 1e-12 * np.ptp(np.asarray(vertices), axis=0).max() ** 2:
-            reader.fail_key("polygon", "is degenerate (zero area)")
         if first_self_intersection(vertices) is not None:
             reader.fail_key("polygon", "is self-intersecting")
+        if abs(signed_area(vertices)) <= 1e-12 * np.ptp(np.asarray(vertices), axis=0).max() ** 2:
+            reader.fail_key("polygon", "is degenerate (zero area)")
         v = np.asarray(vertices, dtype=float)
         if signed_area(vertices) < 0:
             v = v[::-1]

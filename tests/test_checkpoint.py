@@ -1,0 +1,163 @@
+"""Nothing lost: checkpoints, SIGTERM, resume, determinism, the output directory guard."""
+
+import csv
+import io
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from pfemkit.io.history import History
+from pfemkit.io.vtk import read_pvd
+
+SCENE = os.path.join(os.path.dirname(__file__), "data", "small_cut.toml")
+
+
+def pfemkit(*args, **kwargs):
+    return subprocess.run(
+        [sys.executable, "-m", "pfemkit.cli", *args], capture_output=True, text=True, timeout=600, **kwargs
+    )
+
+
+def without_wall_time(path):
+    """history.csv text without the wall-time columns (the only ones that may differ between runs)."""
+    rows = list(csv.reader(open(path, newline="", encoding="utf-8")))
+    keep = [i for i, c in enumerate(rows[0]) if not (c.startswith("time_") or c.endswith("wall_time"))]
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerows([[r[i] for i in keep] for r in rows])
+    return buf.getvalue()
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory):
+    out = tmp_path_factory.mktemp("whole") / "run"
+    done = pfemkit("run", SCENE, "--out", str(out), "--quiet")
+    assert done.returncode == 0, done.stderr
+    return out
+
+
+def test_same_scene_twice_gives_identical_history(uninterrupted, tmp_path):
+    again = pfemkit("run", SCENE, "--out", str(tmp_path / "again"), "--quiet")
+    assert again.returncode == 0, again.stderr
+    assert without_wall_time(uninterrupted / "history.csv") == without_wall_time(tmp_path / "again" / "history.csv")
+
+
+def test_sigterm_then_resume_matches_an_uninterrupted_run(uninterrupted, tmp_path):
+    out = tmp_path / "killed"
+    history = out / "history.csv"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "pfemkit.cli", "run", SCENE, "--out", str(out), "--quiet"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and proc.poll() is None:
+        if history.exists() and len(history.read_text().splitlines()) > 8:  # header + 8 steps
+            break
+        time.sleep(0.05)
+    assert proc.poll() is None, "the run ended before it could be interrupted"
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 143, stderr
+    assert "interrupted by SIGTERM" in stderr and "Traceback" not in stderr
+
+    # what it left is valid: the history reads, every series entry exists, a checkpoint is there
+    partial = History.read_csv(history)
+    assert 8 <= len(partial) < 30
+    assert np.all(np.isfinite(np.array(partial.rows)))
+    for _, vtu in read_pvd(out / "small-cut.pvd"):
+        assert os.path.isfile(vtu)
+    assert (out / "checkpoint.npz").is_file()
+    assert '"interrupted (SIGTERM)"' in (out / "summary.json").read_text()
+
+    refused = pfemkit("run", SCENE, "--out", str(out), "--quiet")
+    assert refused.returncode == 2 and "--resume" in refused.stderr
+
+    resumed = pfemkit("run", SCENE, "--out", str(out), "--quiet", "--resume")
+    assert resumed.returncode == 0, resumed.stderr
+    whole = History.read_csv(uninterrupted / "history.csv")
+    continued = History.read_csv(history)
+    assert continued.columns == whole.columns and len(continued) == len(whole) == 30
+    keep = [i for i, c in enumerate(whole.columns) if not (c.startswith("time_") or c.endswith("wall_time"))]
+    a, b = np.array(whole.rows)[:, keep], np.array(continued.rows)[:, keep]
+    np.testing.assert_allclose(b, a, rtol=1e-10, atol=0.0)
+    assert [os.path.basename(f) for _, f in read_pvd(out / "small-cut.pvd")] == [
+        os.path.basename(f) for _, f in read_pvd(uninterrupted / "small-cut.pvd")
+    ]
+
+
+def test_resume_refuses_a_different_scene(uninterrupted, tmp_path):
+    import shutil
+
+    out = tmp_path / "copy"
+    shutil.copytree(uninterrupted, out)
+    changed = pfemkit("run", SCENE, "--out", str(out), "--resume", "--set", "material.yield_stress=500")
+    assert changed.returncode == 2
+    assert "differs from the checkpoint" in changed.stderr and "Traceback" not in changed.stderr
+
+
+def test_resume_without_checkpoint_is_a_clear_error(tmp_path):
+    (tmp_path / "empty").mkdir()
+    missing = pfemkit("run", SCENE, "--out", str(tmp_path / "empty"), "--resume")
+    assert missing.returncode == 2 and "checkpoint.npz does not exist" in missing.stderr
+    both = pfemkit("run", SCENE, "--out", str(tmp_path / "x"), "--resume", "--overwrite")
+    assert both.returncode == 2  # argparse: mutually exclusive
+
+
+def test_floor_stop_names_step_condition_and_place(tmp_path):
+    out = tmp_path / "floor"
+    stopped = pfemkit(
+        "run", SCENE, "--out", str(out), "--quiet", "--set", "solver.max_iterations=3", "--set", "solver.max_cutbacks=1"
+    )
+    assert stopped.returncode == 3, stopped.stderr
+    line = [s for s in stopped.stderr.splitlines() if "solver stopped" in s]
+    assert len(line) == 1
+    assert "step 1 " in line[0] and "no convergence in 3 iterations" in line[0]
+    assert "largest residual at particle (" in line[0] and "is the floor" in line[0]
+    assert "Traceback" not in stopped.stderr
+    assert (out / "summary.json").is_file()
+    from pfemkit.io.checkpoint import load_checkpoint
+
+    assert load_checkpoint(out).step == 0  # the initial state: resumable even from step 1
+
+
+def test_deep_penetration_is_a_failed_substep(tmp_path):
+    out = tmp_path / "pen"
+    stopped = pfemkit(
+        "run", SCENE, "--out", str(out), "--quiet", "--set", "solver.max_penetration=1e-9"
+    )
+    assert stopped.returncode == 3, stopped.stderr
+    assert "exceeds solver.max_penetration" in stopped.stderr and " at (" in stopped.stderr
+
+
+def test_substeps_halve_on_failure_and_grow_back():
+    """The step controller against a fake solve that fails whenever a substep is longer than 0.3 dt."""
+    import pfemkit
+    from pfemkit.driver import Simulation, StepFailed, StepOutcome
+
+    scene = pfemkit.load_scene(SCENE, ["solver.max_cutbacks=4", "solver.max_iterations=10"])
+    sim = Simulation(scene)
+    calls = []
+
+    def fake_solve(particles, triangles, t0, t1):
+        calls.append((t0, t1))
+        if t1 - t0 > 0.3 * 0.01 + 1e-15 and t0 < 0.005:
+            raise StepFailed("no convergence in 10 iterations")
+        z = np.zeros(1)
+        return StepOutcome(particles, z, z, z, z, 2, [1.0], {}, np.zeros(2), 0, 0.0, 0, {"solve": 0.0})
+
+    sim.solve = fake_solve
+    outcome, cutbacks = sim.advance(sim.particles, sim.initial_triangles, 0.0, 0.01)
+    accepted = [(a, b) for a, b in calls if not (b - a > 0.003 + 1e-15 and a < 0.005)]
+    lengths = np.round(np.diff(np.array(accepted), axis=1)[:, 0] / 0.01, 12)
+    # 1 -> 1/2 -> 1/4 accepted twice (easy), then 1/2 (allowed after t = 0.005), then the rest
+    assert cutbacks == 2
+    np.testing.assert_allclose(lengths[:2], [0.25, 0.25])
+    assert lengths[2] == 0.5 and np.isclose(lengths.sum(), 1.0)
+    assert outcome.substeps == len(accepted) and np.isclose(outcome.dt_min, 0.0025)
+    assert outcome.iterations == 2 * len(accepted)
