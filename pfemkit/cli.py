@@ -1,4 +1,4 @@
-"""Command line: ``pfemkit run | validate | plugins | compare | study``.
+"""Command line: ``pfemkit run | validate | plugins | compare | study | bench``.
 
 Exit codes: 0 success, 2 invalid input (scene, options, output directory),
 3 the solver stopped (results up to the last converged step are kept),
@@ -50,6 +50,11 @@ def _parser():
     stu.add_argument("--out", required=True, help="output directory (runs are cached there by scene hash)")
     stu.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler")
     stu.add_argument("--workers", type=int, default=None, help="LocalCluster workers (default: one per core)")
+
+    ben = sub.add_parser("bench", help="step time by phase against the Delaunay + factorisation floor")
+    ben.add_argument("scenes", nargs="*", default=["paper"], help="scene names or presets: paper, large, all")
+    ben.add_argument("--steps", type=int, default=None, help="steps per scene (default: each scene's own)")
+    ben.add_argument("--json", default="bench.json", help="write the figures here too (default bench.json)")
 
     plug = sub.add_parser("plugins", help="list the registered strategies, materials and formulations")
     plug.add_argument("--check", action="store_true", help="also load each one and report failures")
@@ -245,11 +250,38 @@ def _study(args):
     return 0
 
 
+def _bench(args):
+    from .studies.bench import PRESETS, SCENES, bench
+
+    names = []
+    for item in args.scenes:
+        if item in PRESETS:
+            names += [n for n in PRESETS[item] if n not in names]
+        elif item in SCENES:
+            names.append(item)
+        else:
+            raise PfemkitError(
+                f"unknown bench scene {item!r}; choose from {', '.join(list(PRESETS) + list(SCENES))}"
+            )
+    if args.steps is not None and args.steps < 1:
+        raise PfemkitError(f"--steps must be positive, got {args.steps}")
+    bench(names, steps=args.steps, json_path=args.json, report=lambda line: print(line, flush=True))
+    print(f"figures in {args.json}")
+    return 0
+
+
 def main(argv=None):
     """Entry point of the ``pfemkit`` command."""
     args = _parser().parse_args(argv)
     try:
-        commands = {"run": _run, "validate": _validate, "plugins": _plugins, "compare": _compare, "study": _study}
+        commands = {
+            "run": _run,
+            "validate": _validate,
+            "plugins": _plugins,
+            "compare": _compare,
+            "study": _study,
+            "bench": _bench,
+        }
         return commands[args.command](args)
     except PfemkitError as exc:
         print(f"pfemkit: error: {exc}", file=sys.stderr)

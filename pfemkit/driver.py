@@ -40,6 +40,7 @@ from .mesh_quality import min_angle
 from .particles import Particles
 from .scene import load_scene
 from .strategies.base import CloudScale, StepMesh
+from .timing import PhaseTimer, probe_points
 from .transfer import element_to_particles, increments_to_particles, to_elements
 
 log = logging.getLogger(__name__)
@@ -73,6 +74,7 @@ class StepOutcome:
     times: dict
     substeps: int = 1
     dt_min: float = 0.0  # the shortest substep (0: the whole step)
+    failed_iterations: int = 0  # Newton iterations of attempts that were cut back
 
 
 @dataclass
@@ -90,7 +92,11 @@ class SimulationResult:
 
 
 class StepFailed(Exception):
-    """A step could not be solved even with the smallest allowed substep."""
+    """A (sub)step could not be solved; ``iterations`` counts the Newton iterations it spent."""
+
+    def __init__(self, message, iterations=0):
+        super().__init__(message)
+        self.iterations = iterations
 
 
 def young_modulus(material):
@@ -129,6 +135,7 @@ class Simulation:
         if self.strategies is None:
             return MeshStep(self.initial_triangles)
         x = particles.x
+        probe_points(x)
         t0 = clock.perf_counter()
         shape = self.strategies.boundary.detect(x, self.scale)
         t1 = clock.perf_counter()
@@ -192,7 +199,7 @@ class Simulation:
         dofs, values = bc.prescribed(t0, t1, x_n, X0)
         contact = None
         if self.contact is not None:
-            candidates = np.unique(boundary_edges(tri))
+            candidates = self._contact_candidates(tri, x_n, values, particles.v[active] * (t1 - t0))
             contact = self.contact.begin_step(
                 self.tool, x_n, candidates, spacing=self.scale.spacing, modulus=self.young
             )
@@ -212,7 +219,8 @@ class Simulation:
             )
             if guess is None:
                 start_guess = system.initial_guess(particles.pressure[active])
-                guess = newton.predict(problem, start_guess, self._extrapolated(start_guess, x_n, particles.v[active], t1 - t0))
+                extrapolated = self._extrapolated(start_guess, x_n, particles.v[active], t1 - t0)
+                guess = newton.predict(problem, start_guess, extrapolated, self.scene.solver.linear)
             result = newton.solve(problem, problem.start(guess), self.scene.solver)
             iterations += result.iterations
             residuals += result.residuals
@@ -225,7 +233,7 @@ class Simulation:
                 " ".join(f"{r:.2e}" for r in result.residuals),
             )
             if not result.converged:
-                raise StepFailed(result.reason + _where(problem, result, x_n))
+                raise StepFailed(result.reason + _where(problem, result, x_n), iterations)
             if contact is None:
                 break
             x_trial = x_n + result.z[: system.n_u].reshape(-1, 2)
@@ -289,6 +297,20 @@ class Simulation:
             {"solve": solved - start, "transfer": done - solved},
         )
 
+    def _contact_candidates(self, tri, x_n, prescribed, extrapolated):
+        """Boundary particles that can reach the tool in this step (the broad phase of contact).
+
+        A particle stays a candidate unless it is farther from the tool than
+        two spacings plus twice the largest motion the step can impose (the
+        prescribed increments) or continue (the last velocity), so the search
+        in each Newton iteration covers the few particles near the tool.
+        """
+        nodes = np.unique(boundary_edges(tri))
+        motion = max(float(np.max(np.abs(prescribed), initial=0.0)), float(np.max(np.abs(extrapolated), initial=0.0)))
+        reach = 2.0 * self.scale.spacing + 2.0 * motion
+        distance = self.tool.closest(x_n[nodes]).signed_distance if len(nodes) else np.zeros(0)
+        return nodes[distance < reach]
+
     def _extrapolated(self, start_guess, x_n, velocity, dt):
         """The increment at the particles' last velocity, kept out of the tool.
 
@@ -318,29 +340,34 @@ class Simulation:
         options = self.scene.solver
         floor = (t1 - t0) / 2**options.max_cutbacks
         easy_iterations = options.max_iterations // 2
-        parts, cutbacks, wasted = [], 0, 0.0
+        parts, cutbacks, wasted, failed_iterations = [], 0, 0.0, 0
         t, h, easy, current = t0, t1 - t0, 0, particles
-        while t1 - t > 1e-9 * (t1 - t0):
-            h = min(h, t1 - t)
-            attempt = clock.perf_counter()
-            try:
-                outcome = self.solve(current, triangles, t, t + h)
-            except StepFailed as exc:
-                wasted += clock.perf_counter() - attempt  # a failed solve counts as solve time
-                if h <= floor * (1.0 + 1e-9):
-                    raise StepFailed(
-                        f"{exc} in substep t = {t:.6g} .. {t + h:.6g} (dt {h:.3g} is the floor, "
-                        f"after {cutbacks} cutbacks)"
-                    ) from None
-                log.warning("t=%.6g: %s; cutting the substep to dt = %.3g", t, exc, h / 2)
-                h, easy, cutbacks = h / 2, 0, cutbacks + 1
-                continue
-            parts.append((h, outcome))
-            t, current = t + h, outcome.particles
-            easy = easy + 1 if outcome.iterations <= easy_iterations else 0
-            if easy >= 2 and h < t1 - t0:
-                h, easy = 2 * h, 0
-        return _combined([o for _, o in parts], wasted, min(h for h, _ in parts)), cutbacks
+        with PhaseTimer() as timer:  # failed attempts' phases count too
+            while t1 - t > 1e-9 * (t1 - t0):
+                h = min(h, t1 - t)
+                attempt = clock.perf_counter()
+                try:
+                    outcome = self.solve(current, triangles, t, t + h)
+                except StepFailed as exc:
+                    wasted += clock.perf_counter() - attempt  # a failed solve counts as solve time
+                    failed_iterations += exc.iterations
+                    if h <= floor * (1.0 + 1e-9):
+                        raise StepFailed(
+                            f"{exc} in substep t = {t:.6g} .. {t + h:.6g} (dt {h:.3g} is the floor, "
+                            f"after {cutbacks} cutbacks)",
+                            failed_iterations,
+                        ) from None
+                    log.warning("t=%.6g: %s; cutting the substep to dt = %.3g", t, exc, h / 2)
+                    h, easy, cutbacks = h / 2, 0, cutbacks + 1
+                    continue
+                parts.append((h, outcome))
+                t, current = t + h, outcome.particles
+                easy = easy + 1 if outcome.iterations <= easy_iterations else 0
+                if easy >= 2 and h < t1 - t0:
+                    h, easy = 2 * h, 0
+        combined = _combined([o for _, o in parts], wasted, min(h for h, _ in parts))
+        times = {**combined.times, **timer.totals}
+        return replace(combined, times=times, failed_iterations=failed_iterations), cutbacks
 
     # -- step 7 -----------------------------------------------------------------------
     def refine(self, before, after, mesh, outcome):
@@ -386,7 +413,8 @@ def _where(problem, result, x_n):
 def _combined(outcomes, wasted, dt_min):
     """One step's outcome from its substeps: the last one's end state, the sums of the counts."""
     first, last = outcomes[0], outcomes[-1]
-    times = {k: sum(o.times.get(k, 0.0) for o in outcomes) for k in ("solve", "transfer")}
+    times = {k: sum(o.times.get(k, 0.0) for o in outcomes) for k in {k for o in outcomes for k in o.times}}
+    times.setdefault("solve", 0.0)
     times["solve"] += wasted
     return replace(
         last,

@@ -75,3 +75,26 @@ def test_pressure_operators(mesh):
     np.testing.assert_allclose(a.matrix(zero, pp=projected).toarray()[n:, n:], _dense(reference_projected), atol=1e-14)
     p = rng.standard_normal(a.n_nodes)
     np.testing.assert_allclose(a.centroid_values(p), mesh.scalar.interpolate(p)[:, 0], atol=1e-14)
+
+
+def test_free_block_gathers_the_free_free_block_with_extra_entries(mesh):
+    from pfemkit.fem.assembly import FreeBlock
+
+    rng = np.random.default_rng(4)
+    a = P1Assembler(mesh)
+    K = a.matrix(a.uu_blocks(rng.standard_normal((len(a.tri), 2, 2, 2, 2))))
+    free = np.flatnonzero(rng.random(a.n_u) > 0.2)
+    block = FreeBlock(K, free)
+    assert block.matches(K)
+    nodes = rng.choice(a.n_nodes, 5, replace=False)
+    rows = np.concatenate([2 * nodes, 2 * nodes + 1, 2 * nodes])
+    cols = np.concatenate([2 * nodes, 2 * nodes + 1, 2 * nodes + 1])
+    vals = rng.standard_normal(len(rows))
+    import scipy.sparse as sp
+
+    expected = (K + sp.coo_matrix((vals, (rows, cols)), shape=K.shape)).toarray()[np.ix_(free, free)]
+    np.testing.assert_allclose(block(K, rows, cols, vals).toarray(), expected, atol=1e-12)
+    np.testing.assert_allclose(block(K).toarray(), K.toarray()[np.ix_(free, free)], atol=0)
+    # an entry outside the pattern (two unconnected nodes) is refused, not dropped
+    far = np.argsort(np.linalg.norm(mesh.mesh.p.T - mesh.mesh.p.T[0], axis=1))[-1]
+    assert block(K, np.array([0]), np.array([2 * far]), np.array([1.0])) is None

@@ -77,7 +77,7 @@ class P1Assembler:
     def deformation_gradient(self, du):
         """``I + grad du`` per element, ``(M, 2, 2)``."""
         u = du[self.u_dofs].reshape(-1, 3, 2)
-        return np.eye(2) + np.einsum("mai,maj->mij", u, self.dN)
+        return np.eye(2) + np.matmul(u.transpose(0, 2, 1), self.dN)  # sum_a u[a, i] dN[a, j]
 
     def centroid_values(self, nodal):
         """A nodal P1 field at the element centroids (the mean of its three nodes)."""
@@ -85,8 +85,12 @@ class P1Assembler:
 
     def internal_force(self, P):
         """``int P : grad v`` for the first Piola stress ``P (M, 2, 2)``: ``(n_u,)``."""
-        fe = np.einsum("m,mij,maj->mai", self.weights, P, self.dN)
+        fe = self._contract(P, self.weights)
         return np.bincount(self.u_dofs.ravel(), weights=fe.ravel(), minlength=self.n_u)
+
+    def _contract(self, T, weights):
+        """``weights T[i, j] dN[a, j]`` per element as ``(M, 3, 2)`` (index order ``a, i``)."""
+        return np.matmul(self.dN, T.transpose(0, 2, 1)) * weights[:, None, None]
 
     def nodal_source(self, g):
         """``int g q`` for an element-constant ``g (M,)``: ``(n_nodes,)``."""
@@ -96,21 +100,27 @@ class P1Assembler:
     def uu_blocks(self, A):
         """Element matrices ``int grad v : A : grad u`` ``(M, 6, 6)`` for ``A = dP/dF (M, 2, 2, 2, 2)``."""
         m = len(self.weights)
-        # K[a i, b k] = w dN[a, j] A[i, j, k, l] dN[b, l], as two batched matmuls over (i, k) pairs
+        # K[a i, b k] = w dN[a, j] A[i, j, k, l] dN[b, l] as two batched matmuls: first the
+        # element force of each perturbation (k, l), then its product with dN[b, l]
         # (a four-operand einsum is several times slower)
-        Aw = (A * self.weights[:, None, None, None, None]).transpose(0, 1, 3, 2, 4).reshape(m, 4, 2, 2)
-        t = np.matmul(self.dN[:, None], np.matmul(Aw, self.dN.transpose(0, 2, 1)[:, None]))
-        return t.reshape(m, 2, 2, 3, 3).transpose(0, 3, 1, 4, 2).reshape(m, 6, 6)
+        Aw = A * self.weights[:, None, None, None, None]
+        fe = np.matmul(self.dN[:, None], Aw.reshape(m, 2, 2, 4))  # (m, i, a, k l)
+        k = np.matmul(fe.reshape(m, 12, 2), self.dN.transpose(0, 2, 1)).reshape(m, 2, 3, 2, 3)
+        return k.transpose(0, 2, 1, 4, 3).reshape(m, 6, 6)
 
     def up_blocks(self, B):
-        """Element matrices ``int (B : grad v) p`` ``(M, 6, 3)``: rows displacement, columns pressure."""
-        k = np.einsum("m,mij,maj->mai", self.weights / 3.0, B, self.dN).reshape(-1, 6, 1)
-        return np.repeat(k, 3, axis=2)
+        """Element matrices ``int (B : grad v) p`` ``(M, 6, 3)``: rows displacement, columns pressure.
+
+        The three columns are equal (the pressure's shape functions are 1/3 at
+        the centroid), so this is returned as a broadcast view.
+        """
+        k = self._contract(B, self.weights / 3.0).reshape(-1, 6, 1)
+        return np.broadcast_to(k, (k.shape[0], 6, 3))
 
     def pu_blocks(self, C):
-        """Element matrices ``int q (C : grad u)`` ``(M, 3, 6)``: rows pressure, columns displacement."""
-        k = np.einsum("m,mkl,mbl->mbk", self.weights / 3.0, C, self.dN).reshape(-1, 1, 6)
-        return np.repeat(k, 3, axis=1)
+        """Element matrices ``int q (C : grad u)`` ``(M, 3, 6)``: rows pressure, columns displacement (a view)."""
+        k = self._contract(C, self.weights / 3.0).reshape(-1, 1, 6)
+        return np.broadcast_to(k, (k.shape[0], 3, 6))
 
     def pressure_mass_blocks(self):
         """Exact P1 mass and its centroid-rule (projected) counterpart, per element ``(M, 3, 3)`` each."""
@@ -122,12 +132,55 @@ class P1Assembler:
         if not self.pressure:
             return self.pattern.assemble(uu)
         m = len(self.tri)
-        k = np.zeros((m, 9, 9))
+        k = np.empty((m, 9, 9))
         k[:, :6, :6] = uu
-        if up is not None:
-            k[:, :6, 6:] = up
-        if pu is not None:
-            k[:, 6:, :6] = pu
-        if pp is not None:
-            k[:, 6:, 6:] = pp
+        k[:, :6, 6:] = 0.0 if up is None else up
+        k[:, 6:, :6] = 0.0 if pu is None else pu
+        k[:, 6:, 6:] = 0.0 if pp is None else pp
         return self.pattern.assemble(k)
+
+
+class FreeBlock:
+    """The free-free block of CSR matrices that share one sparsity pattern, by a gather.
+
+    Newton solves ``K[free][:, free] dz = -R[free]`` every iteration with the
+    same pattern; fancy-indexing the CSR twice each time costs as much as
+    assembling it. This precomputes which stored entries survive and where
+    extra entries (contact, follower-load triplets) land.
+    """
+
+    def __init__(self, matrix, free):
+        n = matrix.shape[0]
+        self.indptr_full = matrix.indptr.copy()
+        self.indices_full = matrix.indices.copy()
+        rows = np.repeat(np.arange(n), np.diff(matrix.indptr))
+        self.keys = rows.astype(np.int64) * n + matrix.indices
+        renumber = np.full(n, -1, dtype=np.int64)
+        renumber[free] = np.arange(len(free))
+        keep = (renumber[rows] >= 0) & (renumber[matrix.indices] >= 0)
+        self.keep = np.flatnonzero(keep)
+        counts = np.bincount(renumber[rows[self.keep]], minlength=len(free))
+        self.indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        self.indices = renumber[matrix.indices[self.keep]]
+        self.shape = (len(free), len(free))
+        self.n = n
+
+    def matches(self, matrix):
+        """Whether ``matrix`` has the pattern this was built for."""
+        return (
+            matrix.shape[0] == self.n
+            and np.array_equal(matrix.indptr, self.indptr_full)
+            and np.array_equal(matrix.indices, self.indices_full)
+        )
+
+    def __call__(self, matrix, rows=None, cols=None, values=None):
+        """``(matrix + coo(values, (rows, cols)))[free][:, free]`` as CSR; ``None`` if an extra entry
+        falls outside the pattern."""
+        data = matrix.data
+        if rows is not None and len(rows):
+            position = np.searchsorted(self.keys, rows.astype(np.int64) * self.n + cols)
+            position = np.minimum(position, len(self.keys) - 1)
+            if not np.array_equal(self.keys[position], rows.astype(np.int64) * self.n + cols):
+                return None
+            data = data + np.bincount(position, weights=values, minlength=len(data))
+        return sp.csr_matrix((data[self.keep], self.indices, self.indptr), shape=self.shape)

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..materials.neo_hookean import volumetric_pressure
+from ..timing import phase
 from .assembly import P1Assembler
 from .evaluation import Evaluation, checked_jacobian, head_state
 from .kinematics import det2, embed_plane_strain, inv_transpose2
@@ -58,7 +59,8 @@ class DisplacementSystem:
         f2 = asm.deformation_gradient(z)
         j = checked_jacobian(f2)
         m = f2.shape[0]
-        (P,), derivatives, (sigma, new) = evaluate(self._piola, f2, self.state, tangent=tangent)
+        with phase("constitutive"):
+            (P,), derivatives, (sigma, new) = evaluate(self._piola, f2, self.state, tangent=tangent)
         K = None if derivatives is None else asm.matrix(asm.uu_blocks(derivatives[0]))
         force = asm.internal_force(P)
         return Evaluation(force, K, sigma[:m].real, head_state(new, m), j)

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..materials.neo_hookean import volumetric_pressure
+from ..materials.state import VOIGT, MaterialState
+from ..timing import phase
 from .assembly import P1Assembler
 from .evaluation import Evaluation, checked_jacobian, head_state
 from .kinematics import det2, embed_plane_strain, inv_transpose2
@@ -51,6 +53,9 @@ class MixedUPSystem:
 
     def __init__(self, bases, material, state, stabilization):
         self.bases, self.material, self.state = bases, material, state
+        # materials with a plane-strain kernel take the fast path (materials/plane_strain.py)
+        self.plane = hasattr(material, "update_plane")
+        self.columns = state.to_columns()
         self.assembler = P1Assembler(bases, pressure=True)
         self.n_u = self.assembler.n_u
         self.n_dofs = self.assembler.n_dofs
@@ -68,6 +73,21 @@ class MixedUPSystem:
             z[self.n_u :] = pressure
         return z
 
+    def _piola_plane(self, f2, columns, p_centroid):
+        """:meth:`_piola` on the material's plane-strain component kernel (the fast path)."""
+        s, new = self.material.update_plane(f2, columns)
+        Je = new[:, 4]
+        sxx, syy, szz = (s[k] / Je + p_centroid for k in range(3))
+        sxy = s[3] / Je
+        a, b, c, d = f2[:, 0, 0], f2[:, 0, 1], f2[:, 1, 0], f2[:, 1, 1]
+        P = np.empty_like(f2)  # det(f) sigma f^-T, with det(f) f^-T = [[d, -c], [-b, a]]
+        P[:, 0, 0] = sxx * d - sxy * b
+        P[:, 0, 1] = sxy * a - sxx * c
+        P[:, 1, 0] = sxy * d - syy * b
+        P[:, 1, 1] = syy * a - sxy * c
+        g = volumetric_pressure(Je, self.material.bulk_modulus)
+        return (P, g), ((sxx, syy, szz, sxy), new)
+
     def _piola(self, f2, state, p_centroid):
         s, new = self.material.update(embed_plane_strain(f2), state)
         sigma = s / new.Je[:, None, None] + p_centroid[:, None, None] * np.eye(3)
@@ -80,16 +100,28 @@ class MixedUPSystem:
         """Internal force (and tangent) at the trial ``z = [du, p]``."""
         du, p = z[: self.n_u], z[self.n_u :]
         asm = self.assembler
-        f2 = asm.deformation_gradient(du)
-        j = checked_jacobian(f2)
-        m = f2.shape[0]
-        p_c = asm.centroid_values(p)
-        (P, g), derivatives, (sigma, new) = evaluate(self._piola, f2, self.state, p_c, tangent=tangent)
-        f_u = asm.internal_force(P)
-        f_p = asm.nodal_source(g) / self.h + self.K_pp @ p
-        K = None
-        if tangent:
-            A, C = derivatives
-            B = j[:, None, None] * inv_transpose2(f2)
-            K = asm.matrix(asm.uu_blocks(A), asm.up_blocks(B), asm.pu_blocks(C) / self.h, self.pp_blocks)
-        return Evaluation(np.concatenate([f_u, f_p]), K, sigma[:m].real, head_state(new, m), j)
+        with phase("constitutive"):
+            f2 = asm.deformation_gradient(du)
+            j = checked_jacobian(f2)
+            m = f2.shape[0]
+            p_c = asm.centroid_values(p)
+            if self.plane:
+                (P, g), derivatives, (components, columns) = evaluate(
+                    self._piola_plane, f2, self.columns, p_c, tangent=tangent
+                )
+                sigma = np.zeros((m, 3, 3))
+                for k, (row, col) in enumerate(VOIGT):
+                    sigma[:, row, col] = sigma[:, col, row] = components[k][:m].real
+                new = MaterialState.from_columns(columns[:m].real)
+            else:
+                (P, g), derivatives, (sigma, new) = evaluate(self._piola, f2, self.state, p_c, tangent=tangent)
+                sigma, new = sigma[:m].real, head_state(new, m)
+        with phase("assemble"):
+            f_u = asm.internal_force(P)
+            f_p = asm.nodal_source(g) / self.h + self.K_pp @ p
+            K = None
+            if tangent:
+                A, C = derivatives
+                B = j[:, None, None] * inv_transpose2(f2)
+                K = asm.matrix(asm.uu_blocks(A), asm.up_blocks(B), asm.pu_blocks(C) / self.h, self.pp_blocks)
+        return Evaluation(np.concatenate([f_u, f_p]), K, sigma, new, j)

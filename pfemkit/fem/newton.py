@@ -16,9 +16,10 @@ import logging
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse.linalg as spla
 
 from ..errors import InadmissibleState
+from ..timing import phase, probe_matrix
+from . import linear
 
 log = logging.getLogger(__name__)
 
@@ -40,7 +41,7 @@ def _norm(problem, ev, z):
     return r, float(np.linalg.norm(r[problem.free]))
 
 
-def predict(problem, guess, extrapolated=None):
+def predict(problem, guess, extrapolated=None, linear_kind="auto"):
     """Linearised predictor from the start of the step.
 
     Imposing the prescribed increments on the boundary particles alone puts
@@ -53,22 +54,32 @@ def predict(problem, guess, extrapolated=None):
     plain = problem.start(guess)
     if not np.any(problem.fixed_values):
         return plain
-    linear = _linear_predictor(problem, guess, plain)
+    if extrapolated is not None:
+        # in steady motion the last step's velocity is the better guess; the linear
+        # predictor (one more factorisation) is only computed when it is not
+        extrapolated = problem.start(extrapolated)
+        r_plain, r_extrapolated = _residual_norm(problem, plain), _residual_norm(problem, extrapolated)
+        if r_extrapolated < r_plain:  # (equal: no velocity yet)
+            log.debug("predictor: extrapolated |R| %.3e (plain %.3e)", r_extrapolated, r_plain)
+            return extrapolated
+    predicted = _linear_predictor(problem, guess, plain, linear_kind)
     if extrapolated is None:
-        return linear
-    candidates = [linear, problem.start(extrapolated)]
-    norms = []
-    for z in candidates:
-        try:
-            ev = problem.evaluate(z, tangent=False)
-            norms.append(_norm(problem, ev, z)[1])
-        except InadmissibleState:
-            norms.append(np.inf)
-    log.debug("predictor |R|: linear %.3e, extrapolated %.3e", *norms)
-    return candidates[int(np.argmin(norms))] if np.isfinite(min(norms)) else plain
+        return predicted
+    r_linear = _residual_norm(problem, predicted)
+    log.debug("predictor |R|: linear %.3e, extrapolated %.3e", r_linear, r_extrapolated)
+    if not np.isfinite(min(r_linear, r_extrapolated)):
+        return plain
+    return predicted if r_linear <= r_extrapolated else extrapolated
 
 
-def _linear_predictor(problem, guess, plain):
+def _residual_norm(problem, z):
+    try:
+        return _norm(problem, problem.evaluate(z, tangent=False), z)[1]
+    except InadmissibleState:
+        return np.inf
+
+
+def _linear_predictor(problem, guess, plain, linear_kind):
     z = guess.copy()
     z[problem.fixed] = 0.0
     try:
@@ -77,7 +88,8 @@ def _linear_predictor(problem, guess, plain):
         R = problem.residual(ev, z)
         free, fixed = problem.free, problem.fixed
         rhs = -R[free] - K[free][:, fixed] @ problem.fixed_values
-        z[free] += spla.spsolve(K[free][:, free].tocsc(), rhs)
+        with phase("linear_solve"):
+            z[free] += linear.spsolve(K[free][:, free].tocsc(), rhs, linear_kind)
         z[fixed] = problem.fixed_values
         if not np.all(np.isfinite(z)):
             return plain
@@ -91,8 +103,8 @@ def solve(problem, z0, options):
     """Solve ``problem`` from ``z0`` (prescribed values already set in ``z0``).
 
     ``problem`` provides ``evaluate(z, tangent)``, ``residual(ev, z)``,
-    ``jacobian(ev, z)``, ``free`` (indices), ``reference(ev)``, ``n_u`` and
-    ``length``.
+    ``jacobian(ev, z)``, ``free_jacobian(ev, z)`` (its free-free block),
+    ``free`` (indices), ``reference(ev)``, ``n_u`` and ``length``.
     """
     z = z0.copy()
     history = []
@@ -101,7 +113,7 @@ def solve(problem, z0, options):
     except InadmissibleState as exc:
         return NewtonResult(z, None, False, 0, history, f"initial state inadmissible: {exc}")
     R, rnorm = _norm(problem, ev, z)
-    last_du = np.inf
+    last_du, first = np.inf, 1.0
     for it in range(options.max_iterations + 1):
         tol = options.residual_tolerance * problem.reference(ev)
         history.append(rnorm)
@@ -113,24 +125,29 @@ def solve(problem, z0, options):
         if it == options.max_iterations:
             break
         free = problem.free
-        K = problem.jacobian(ev, z)[free][:, free]
+        with phase("assemble"):
+            K = problem.free_jacobian(ev, z)
         dz = np.zeros_like(z)
+        probe_matrix(K, -R[free])
         try:
-            dz[free] = spla.spsolve(K.tocsc(), -R[free])
+            with phase("linear_solve"):
+                dz[free] = linear.spsolve(K, -R[free], options.linear)
         except RuntimeError as exc:  # singular factorisation
             return NewtonResult(z, ev, False, it, history, f"linear solve failed: {exc}")
         if not np.all(np.isfinite(dz)):
             return NewtonResult(z, ev, False, it, history, "singular tangent (NaN correction)")
-        z, ev, R, rnorm, step = _line_search(problem, z, dz, rnorm, options)
+        z, ev, R, rnorm, step = _line_search(problem, z, dz, rnorm, options, first)
         if ev is None:
             return NewtonResult(z, None, False, it + 1, history, "no admissible step along the Newton direction")
         last_du = step * float(np.max(np.abs(dz[: problem.n_u]), initial=0.0))
+        if options.line_search == "residual":
+            first = min(1.0, 4.0 * step)
     return NewtonResult(
         z, ev, False, options.max_iterations, history, f"no convergence in {options.max_iterations} iterations"
     )
 
 
-def _line_search(problem, z, dz, rnorm, options):
+def _line_search(problem, z, dz, rnorm, options, first=1.0):
     """Choose the step length along the Newton direction ``dz``.
 
     ``admissible``: take the full step, halving it only while the trial is
@@ -148,18 +165,27 @@ def _line_search(problem, z, dz, rnorm, options):
 
     ``none``: always the full step.
 
+    With ``residual`` the search starts from ``first``: four times the last
+    accepted length (capped at 1). An active-set change (a particle reaching
+    the tool, an element yielding) typically admits only a short step, and
+    the next few iterations lengthen it by about a factor of two each;
+    starting near there saves the halvings from 1 each time, and the cap
+    lets the full step return as soon as it is acceptable.
+
     The full step is evaluated with its tangent, since near the solution it
     is the one taken; shorter trials are evaluated without (a complex-step
     tangent costs four stress updates) and the accepted one is evaluated
     again with it.
     """
     kind = options.line_search
-    steps = [1.0] + ([0.5**k for k in range(1, 11)] if kind != "none" else [])
+    steps = [first * 0.5**k for k in range(11 if kind != "none" else 1)]
+    if first < 1.0:
+        steps += [first * 0.5**k for k in range(11, 14)]  # as short as a search from 1 reaches
     best = None
     for s in steps:
         trial = z + s * dz
         try:
-            ev = problem.evaluate(trial, tangent=s == 1.0)
+            ev = problem.evaluate(trial, tangent=s == first)
         except InadmissibleState as exc:
             log.debug("line search s=%.3g inadmissible: %s", s, exc)
             continue

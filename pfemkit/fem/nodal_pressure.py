@@ -34,6 +34,7 @@ import scipy.sparse as sp
 from ..errors import InadmissibleState
 from ..materials.neo_hookean import volumetric_pressure, volumetric_stiffness
 from ..meshing import orient_ccw
+from ..timing import phase
 from .assembly import P1Assembler
 from .evaluation import Evaluation, checked_jacobian, head_state
 from .kinematics import embed_plane_strain, inv_transpose2
@@ -131,7 +132,8 @@ class NodalPressureSystem:
         p_nodes = volumetric_pressure(Je_nodes, kappa)
         p_bar = self.B.T @ p_nodes  # B^T carries the 1/3 weights: the mean over the 3 nodes
         Je_e_n = self.state.Je
-        (P,), derivatives, (s, new) = evaluate(self._deviatoric_piola, f2, self.state, Je_e_n, tangent=tangent)
+        with phase("constitutive"):
+            (P,), derivatives, (s, new) = evaluate(self._deviatoric_piola, f2, self.state, Je_e_n, tangent=tangent)
         g = self._area_gradient(x)
         force = self.assembler.internal_force(P)
         np.add.at(force, self.edofs, p_bar[:, None] * g)

@@ -3,6 +3,8 @@
 import numpy as np
 import scipy.sparse as sp
 
+from ..timing import phase
+from .assembly import FreeBlock
 from .loads import follower_pressure
 
 
@@ -34,6 +36,7 @@ class StepProblem:
         self.pressures = pressures
         self.contact = contact
         self._loads = None
+        self._free_block = None
 
     def start(self, guess):
         """Initial iterate: ``guess`` with the prescribed increments imposed."""
@@ -57,7 +60,8 @@ class StepProblem:
         triplets = []
         x = self.x_n + z[: self.n_u].reshape(-1, 2)
         if self.contact is not None:
-            fc, t = self.contact.forces(x)
+            with phase("contact"):
+                fc, t = self.contact.forces(x)
             f[: self.n_u] += fc
             triplets.append(t)
         if self.pressures:
@@ -80,18 +84,39 @@ class StepProblem:
         """Contact forces ``(2n,)`` on the particles at ``z`` (zeros without contact)."""
         if self.contact is None:
             return np.zeros(self.n_u)
-        return self.contact.forces(self.x_n + z[: self.n_u].reshape(-1, 2))[0]
+        with phase("contact"):
+            return self.contact.forces(self.x_n + z[: self.n_u].reshape(-1, 2))[0]
 
     def jacobian(self, ev, z):
         """Tangent of the residual, including the follower-load and contact stiffness."""
         _, triplets = self._external(z)
         K = ev.tangent
-        if triplets:
+        if triplets:  # (timed as assembly by the caller)
             r = np.concatenate([t[0] for t in triplets])
             c = np.concatenate([t[1] for t in triplets])
             v = np.concatenate([t[2] for t in triplets])
             K = K - sp.coo_matrix((v, (r, c)), shape=K.shape).tocsr()
         return K
+
+    def free_jacobian(self, ev, z):
+        """``jacobian(ev, z)[free][:, free]`` (CSR), by a gather when the tangent's pattern allows."""
+        _, triplets = self._external(z)
+        K = ev.tangent.tocsr()
+        K.sum_duplicates()  # canonical (sorted) storage, which the gather relies on
+        block = self._free_block
+        if block is None or not block.matches(K):
+            block = FreeBlock(K, self.free)
+            self._free_block = block  # the step's pattern: reused by every iteration
+        if triplets:
+            r = np.concatenate([t[0] for t in triplets])
+            c = np.concatenate([t[1] for t in triplets])
+            v = np.concatenate([t[2] for t in triplets])
+            reduced = block(K, r, c, -v)
+        else:
+            reduced = block(K)
+        if reduced is None:  # an extra entry outside the pattern: the general route
+            reduced = self.jacobian(ev, z)[self.free][:, self.free].tocsr()
+        return reduced
 
     def reference(self, ev):
         """Force scale for the residual tolerance."""

@@ -42,6 +42,7 @@ def split(value, n):
 def evaluate(fun, f2, state, *args, tangent=True):
     """Call a stress update ``fun(f2, state, *args) -> (outputs, rest)`` with or without derivatives.
 
+    ``state`` is a :class:`MaterialState` or an ``(n, k)`` array of state columns.
     ``outputs`` is a tuple of arrays to differentiate with respect to ``f2``;
     ``rest`` anything else the update returns (its first ``n`` points are
     the real values). Per-point ``args`` are tiled for the batched call.
@@ -50,7 +51,8 @@ def evaluate(fun, f2, state, *args, tangent=True):
     """
     n = f2.shape[0]
     if tangent:
-        outputs, rest = fun(perturbed(f2), state.repeat(4), *(np.tile(a, 4) for a in args))
+        tiled = np.tile(state, (4, 1)) if isinstance(state, np.ndarray) else state.repeat(4)
+        outputs, rest = fun(perturbed(f2), tiled, *(np.tile(a, 4) for a in args))
         pairs = [split(o, n) for o in outputs]
         values, derivatives = tuple(p[0] for p in pairs), tuple(p[1] for p in pairs)
     else:

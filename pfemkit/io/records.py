@@ -9,7 +9,8 @@ from .. import __version__
 from ..errors import PfemkitError
 from .atomic import write_text
 
-PHASES = ("detect", "remesh", "solve", "transfer", "refine", "output")
+# time_solve is the whole solve; assemble .. contact are its parts (pfemkit.timing)
+PHASES = ("detect", "remesh", "solve", "assemble", "constitutive", "linear_solve", "contact", "transfer", "refine", "output")
 
 
 def prepare_output(out, overwrite):
@@ -37,6 +38,7 @@ def history_row(scene, step, t, dt, particles, mesh, outcome, cutbacks, quality,
         "n_elements": len(mesh.triangles),
         "volume": float(np.sum(outcome.areas)),
         "newton_iterations": outcome.iterations,
+        "newton_failed": outcome.failed_iterations,
         "cutbacks": cutbacks,
         "substeps": outcome.substeps,
         "dt_min": outcome.dt_min,
@@ -84,6 +86,8 @@ def resume_hash(scene):
 
 def write_summary(out, scene, history, particles, triangles, converged, message, wall):
     """Write ``summary.json`` atomically."""
+    from ..fem.linear import solver_name
+
     summary = {
         "scene": scene.name,
         "scene_hash": scene_hash(scene),
@@ -98,6 +102,7 @@ def write_summary(out, scene, history, particles, triangles, converged, message,
         "n_particles": len(particles),
         "n_elements": int(len(triangles)),
         "strategies": dict(scene.strategy_names),
+        "linear_solver": solver_name(scene.solver.linear),
         "final_time": float(history["time"][-1]) if len(history) else 0.0,
     }
     write_text(os.path.join(out, "summary.json"), json.dumps(summary, indent=2) + "\n")

@@ -98,6 +98,17 @@ class J2Plasticity:
         bbar[plastic] = s[plastic] / mu + trace_third[plastic][:, None, None] * np.eye(3)
         return s, MaterialState(bbar, Je, alpha)
 
+    def update_plane(self, f2, state_columns):
+        """Plane-strain :meth:`update` on component arrays (see :mod:`pfemkit.materials.plane_strain`).
+
+        ``f2 (n, 2, 2)`` and the particle-state columns ``(n, 6)``; returns the
+        deviatoric Kirchhoff stress components ``(xx, yy, zz, xy)`` and the new
+        state columns.
+        """
+        from .plane_strain import j2
+
+        return j2(self, f2, state_columns)
+
     def _return_map(self, f_tr, mubar, alpha_n):
         """Plastic multiplier ``dgamma`` at the plastic points."""
         K = self.hardening_modulus

@@ -84,3 +84,9 @@ class NeoHookean:
         bbar, Je = elastic_predictor(f, state)
         s = self.shear_modulus * deviator(bbar)
         return s, MaterialState(bbar, Je, state.alpha)
+
+    def update_plane(self, f2, state_columns):
+        """Plane-strain :meth:`update` on component arrays (see :mod:`pfemkit.materials.plane_strain`)."""
+        from .plane_strain import neo_hookean
+
+        return neo_hookean(self, f2, state_columns)

@@ -356,6 +356,15 @@ def _line_search(reader, default):
     return value
 
 
+def _linear_solver(reader, default):
+    from ..fem.linear import KINDS, pardiso_available
+
+    kind = reader.string("linear", default=default, choices=list(KINDS))
+    if kind == "pardiso" and not pardiso_available():
+        reader.fail_key("linear", 'needs pypardiso, which is not installed: pip install "pfemkit[fast]"')
+    return kind
+
+
 def _solver(reader):
     d = SolverOptions()
     opts = SolverOptions(
@@ -365,6 +374,7 @@ def _solver(reader):
         line_search=_line_search(reader, d.line_search),
         max_cutbacks=reader.integer("max_cutbacks", ge=0, le=30, default=d.max_cutbacks),
         max_penetration=reader.number("max_penetration", gt=0.0, default=d.max_penetration),
+        linear=_linear_solver(reader, d.linear),
     )
     reader.done()
     return opts

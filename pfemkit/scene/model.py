@@ -126,6 +126,7 @@ class SolverOptions:
     line_search: str = "auto"  # "auto" | "admissible" | "residual" | "none"; auto is resolved at load
     max_cutbacks: int = 6
     max_penetration: float = 0.25  # fraction of the particle spacing
+    linear: str = "auto"  # "auto" | "superlu" | "pardiso" (pfemkit.fem.linear)
 
 
 @dataclass(frozen=True)

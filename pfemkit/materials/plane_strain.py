@@ -1,0 +1,98 @@
+"""Plane-strain kernels of the built-in materials on component arrays.
+
+In plane strain every symmetric tensor of the models (``bbar_e``, the
+Kirchhoff stress) has the form ``[[xx, xy, 0], [xy, yy, 0], [0, 0, zz]]``,
+so it is stored as four component arrays ``(xx, yy, zz, xy)`` (the order of
+:data:`pfemkit.materials.state.VOIGT`) and every operation of the 3x3 update
+becomes a few element-wise operations over all points. This is the same
+algorithm as :meth:`J2Plasticity.update` and :meth:`NeoHookean.update`
+(tests/test_plane_strain.py compares them), several times faster for the
+batched complex-step tangent, whose cost is mostly array overhead on tiny
+3x3 matrices.
+
+Functions take and return tuples of arrays; everything stays analytic in the
+deformation gradient for complex steps.
+"""
+
+import numpy as np
+
+SQRT23 = np.sqrt(2.0 / 3.0)
+
+
+def pushed_forward(f2, state_columns):
+    """Elastic predictor ``bbar_tr = fbar bbar_n fbar^T``, ``Je = det f Je_n``.
+
+    ``f2`` is ``(n, 2, 2)`` (``f33 = 1``); ``state_columns`` the ``(n, 6)``
+    particle-state columns ``(b_xx, b_yy, b_zz, b_xy, Je, alpha)``. Returns
+    ``((b_xx, b_yy, b_zz, b_xy), Je)``.
+    """
+    a, b, c, d = f2[:, 0, 0], f2[:, 0, 1], f2[:, 1, 0], f2[:, 1, 1]
+    Bxx, Byy, Bzz, Bxy = (state_columns[:, k] for k in range(4))
+    j = a * d - b * c
+    scale = j ** (-2.0 / 3.0)
+    row0 = (a * Bxx + b * Bxy, a * Bxy + b * Byy)  # first row of f B
+    row1 = (c * Bxx + d * Bxy, c * Bxy + d * Byy)
+    bxx = scale * (row0[0] * a + row0[1] * b)
+    bxy = scale * (row0[0] * c + row0[1] * d)
+    byy = scale * (row1[0] * c + row1[1] * d)
+    bzz = scale * Bzz
+    return (bxx, byy, bzz, bxy), j * state_columns[:, 4]
+
+
+def deviatoric(t):
+    """``(dev t, tr t / 3)`` of a component tuple."""
+    third = (t[0] + t[1] + t[2]) / 3.0
+    return (t[0] - third, t[1] - third, t[2] - third, t[3]), third
+
+
+def norm(t):
+    """Frobenius norm of a symmetric plane tensor (the shear component counts twice); analytic."""
+    return np.sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2] + 2.0 * t[3] * t[3])
+
+
+def neo_hookean(material, f2, state_columns):
+    """Deviatoric Kirchhoff stress components and new state columns of :class:`NeoHookean`."""
+    bbar, Je = pushed_forward(f2, state_columns)
+    dev, _ = deviatoric(bbar)
+    mu = material.shear_modulus
+    s = tuple(mu * x for x in dev)
+    return s, _columns(bbar, Je, state_columns[:, 5])
+
+
+def j2(material, f2, state_columns):
+    """Deviatoric Kirchhoff stress components and new state columns of :class:`J2Plasticity`."""
+    mu = material.shear_modulus
+    bbar_tr, Je = pushed_forward(f2, state_columns)
+    dev, third = deviatoric(bbar_tr)
+    s_tr = tuple(mu * x for x in dev)
+    alpha_n = state_columns[:, 5]
+    norm_tr = norm(s_tr)
+    f_tr = norm_tr - SQRT23 * material.flow_stress(alpha_n)
+    plastic = f_tr.real > 1e-12 * material.yield_stress
+    if not np.any(plastic):
+        return s_tr, _columns(bbar_tr, Je, alpha_n)
+    mubar = mu * third
+    dgamma = np.zeros_like(f_tr)
+    dgamma[plastic] = material._return_map(f_tr[plastic], mubar[plastic], alpha_n[plastic])
+    # s = s_tr (1 - 2 mubar dgamma / |s_tr|) on the plastic points, s_tr elsewhere
+    safe_norm = np.where(plastic, norm_tr, 1.0)
+    factor = np.where(plastic, 1.0 - 2.0 * mubar * dgamma / safe_norm, 1.0)
+    s = tuple(factor * x for x in s_tr)
+    alpha = alpha_n + SQRT23 * dgamma
+    bbar = (
+        np.where(plastic, s[0] / mu + third, bbar_tr[0]),
+        np.where(plastic, s[1] / mu + third, bbar_tr[1]),
+        np.where(plastic, s[2] / mu + third, bbar_tr[2]),
+        np.where(plastic, s[3] / mu, bbar_tr[3]),
+    )
+    return s, _columns(bbar, Je, alpha)
+
+
+def _columns(bbar, Je, alpha):
+    dtype = np.result_type(*bbar, Je, alpha)
+    out = np.empty((len(Je), 6), dtype=dtype)
+    for k in range(4):
+        out[:, k] = bbar[k]
+    out[:, 4] = Je
+    out[:, 5] = alpha
+    return out

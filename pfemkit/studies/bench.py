@@ -1,0 +1,260 @@
+"""``pfemkit bench``: step time by phase against the per-step floor, and scaling in the particle count.
+
+A PFEM step cannot be cheaper than one Delaunay triangulation of its
+particles plus one sparse factorisation of its tangent per Newton iteration.
+For every step of every scene this measures, in the same process and on the
+same data (the particles the step meshed, the last matrix its Newton
+factorised):
+
+* the step's wall time, from the end of one step's output to the end of the
+  next (so history, checkpoint and VTK writes at the default cadence are in
+  it), split into the phases recorded in ``history.csv``;
+* the floor: one ``triangle`` Delaunay of the particles plus the Newton
+  iterations times one factorisation and solve of the matrix with the solver
+  Newton uses;
+* the ratio of the two, the Newton iterations and the peak resident memory.
+
+Each scene runs in a fresh process, so that its peak memory is its own.
+The scenes are the paper-scale A-PFEM and fine PFEM examples and the fine
+scene at smaller spacings (about 5k, 20k and 50k particles), over a few
+steps of a tenth of a spacing each. The time per step of that family is
+fitted to ``a N^p``; the exponent ``p`` is reported.
+"""
+
+import json
+import logging
+import multiprocessing
+import os
+import tempfile
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+log = logging.getLogger(__name__)
+
+PHASES = ("detect", "remesh", "assemble", "constitutive", "linear_solve", "contact", "transfer", "refine", "output")
+
+
+@dataclass(frozen=True)
+class BenchScene:
+    """One benchmark case: an example scene, its overrides and whether it belongs to the scaling family."""
+
+    name: str
+    example: str
+    overrides: tuple = ()
+    steps: int = 20
+    family: bool = False
+    notes: str = ""
+    extra: dict = field(default_factory=dict)
+
+
+def _large(name, spacing, steps):
+    # one step advances a tenth of the spacing, as in the examples
+    return BenchScene(
+        name,
+        "cutting_pfem_fine_alpha1.toml",
+        (f"domain.spacing={spacing}", "time.steps=1000", f"time.t_end={100 * spacing}", "output.every=5"),
+        steps,
+        family=True,
+        notes=f"fine PFEM scene at spacing {spacing}",
+    )
+
+
+SCENES = {
+    "apfem-coarse": BenchScene("apfem-coarse", "cutting_apfem_alpha1.toml", steps=40, notes="A-PFEM, alpha-1, 693 particles"),
+    "pfem-fine": BenchScene("pfem-fine", "cutting_pfem_fine_alpha1.toml", steps=20, notes="PFEM, alpha-1, 2109 particles"),
+    "large-5k": _large("large-5k", 0.03, 5),
+    "large-20k": _large("large-20k", 0.015, 4),
+    "large-50k": _large("large-50k", 0.01, 3),
+}
+PRESETS = {"paper": ("apfem-coarse", "pfem-fine"), "large": ("large-5k", "large-20k", "large-50k")}
+PRESETS["all"] = PRESETS["paper"] + PRESETS["large"]
+
+
+def examples_dir():
+    """The ``examples/`` directory of the source checkout pfemkit runs from."""
+    here = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    return os.path.join(here, "examples")
+
+
+def _floor(points, matrix):
+    """Seconds for one Delaunay of ``points`` and for one factorisation and solve of ``matrix``."""
+    import scipy.sparse.linalg as spla
+    import triangle
+
+    start = time.perf_counter()
+    triangle.triangulate({"vertices": np.asarray(points, dtype=float)}, "Q")
+    delaunay = time.perf_counter() - start
+    K, rhs = matrix
+    start = time.perf_counter()
+    spla.spsolve(K, rhs)
+    return delaunay, time.perf_counter() - start
+
+
+def run_one(spec, steps=None):
+    """Run one :class:`BenchScene` in this process; return its per-step records and peak memory."""
+    import resource
+
+    from ..driver import simulate
+    from ..scene import load_scene
+    from ..timing import Probe
+
+    n_steps = steps or spec.steps
+    path = os.path.join(examples_dir(), spec.example)
+    scene = load_scene(path, list(spec.overrides))
+    records = []
+    probe = Probe()
+    clock = {"last": None}
+
+    def progress(step, total, t, row):
+        now = time.perf_counter()
+        step_time = now - clock["last"]
+        delaunay, factor = _floor(probe.points, probe.matrix) if probe.matrix is not None else (0.0, 0.0)
+        iterations = int(row["newton_iterations"]) + int(row["newton_failed"])  # every factorisation counts
+        phases = {p: float(row.get(f"time_{p}", 0.0)) for p in PHASES}
+        phases["output"] += max(0.0, step_time - float(row["step_wall_time"]))  # history and checkpoint
+        records.append(
+            {
+                "step": step,
+                "newton_failed": int(row["newton_failed"]),
+                "n_particles": int(row["n_particles"]),
+                "n_elements": int(row["n_elements"]),
+                "step_time": step_time,
+                "newton_iterations": iterations,
+                "cutbacks": int(row["cutbacks"]),
+                "phases": phases,
+                "delaunay": delaunay,
+                "factor_solve": factor,
+                "floor": delaunay + iterations * factor,
+            }
+        )
+        if step >= n_steps:
+            raise _Done
+        clock["last"] = time.perf_counter()  # the floor measurement is not the step's
+
+    with tempfile.TemporaryDirectory(prefix="pfemkit-bench-") as out, probe:
+        clock["last"] = time.perf_counter()
+        try:
+            simulate(scene, out=os.path.join(out, "run"), progress=progress)
+        except _Done:
+            pass
+    peak_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return {"scene": spec.name, "notes": spec.notes, "steps": records, "peak_memory_mb": peak_kb / 1024.0}
+
+
+class _Done(Exception):
+    """Raised from the progress callback to end a benchmark run after its steps."""
+
+
+def _child(args):
+    name, steps = args
+    return run_one(SCENES[name], steps)
+
+
+def summarize(result):
+    """Per-scene means over the measured steps (the first step, which meets the tool, included)."""
+    rows = result["steps"]
+    mean = lambda key: float(np.mean([r[key] for r in rows])) if rows else float("nan")  # noqa: E731
+    phases = {p: float(np.mean([r["phases"][p] for r in rows])) for p in PHASES} if rows else {}
+    step_time = mean("step_time")
+    phases["other"] = step_time - sum(phases.values())
+    return {
+        "scene": result["scene"],
+        "notes": result["notes"],
+        "n_particles": rows[-1]["n_particles"] if rows else 0,
+        "n_elements": rows[-1]["n_elements"] if rows else 0,
+        "steps": len(rows),
+        "step_time": step_time,
+        "newton_per_step": mean("newton_iterations"),
+        "newton_failed_per_step": mean("newton_failed"),
+        "floor": mean("floor"),
+        "delaunay": mean("delaunay"),
+        "factor_solve": mean("factor_solve"),
+        "ratio": step_time / mean("floor") if rows else float("nan"),
+        "phases": phases,
+        "peak_memory_mb": result["peak_memory_mb"],
+        "error": result.get("error", ""),
+    }
+
+
+def scaling_exponent(summaries):
+    """Least-squares ``p`` of ``step_time ~ N^p`` over the scaling family (``None`` with fewer than 2)."""
+    family = [s for s in summaries if SCENES[s["scene"]].family and s["steps"]]
+    if len(family) < 2:
+        return None
+    n = np.log([s["n_particles"] for s in family])
+    t = np.log([s["step_time"] for s in family])
+    return float(np.polyfit(n, t, 1)[0])
+
+
+def bench(names, *, steps=None, json_path=None, report=print):
+    """Run the scenes ``names`` one process each; report a table per scene and return the summaries."""
+    from ..fem.linear import solver_name
+
+    ctx = multiprocessing.get_context("spawn")
+    summaries = []
+    for name in names:
+        report(f"pfemkit bench: {name} ({SCENES[name].notes}) ...")
+        with ctx.Pool(1, maxtasksperchild=1) as pool:
+            try:
+                result = pool.apply(_child, ((name, steps),))
+            except Exception as exc:  # a scene that fails is a row, not the end of the benchmark
+                result = {"scene": name, "notes": SCENES[name].notes, "steps": [], "peak_memory_mb": 0.0}
+                result["error"] = f"{type(exc).__name__}: {exc}"
+        summary = summarize(result)
+        summary["records"] = result["steps"]
+        summaries.append(summary)
+        report(format_summary(summary))
+    exponent = scaling_exponent(summaries)
+    if exponent is not None:
+        report(f"scaling: step time ~ N^{exponent:.2f} over the large family")
+    document = {
+        "machine": machine(),
+        "linear_solver": solver_name(),
+        "scaling_exponent": exponent,
+        "scenes": summaries,
+    }
+    if json_path:
+        from ..io.atomic import write_text
+
+        write_text(json_path, json.dumps(document, indent=2) + "\n")
+    return document
+
+
+def machine():
+    """What the benchmark ran on."""
+    import platform
+
+    import scipy
+
+    return {
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        "cpus": os.cpu_count(),
+        "processor": platform.processor() or platform.machine(),
+        "system": platform.platform(),
+    }
+
+
+def format_summary(s):
+    """A scene's table as text."""
+    if s["error"]:
+        return f"  {s['scene']}: FAILED: {s['error']}"
+    ms = lambda v: f"{1e3 * v:9.1f}"  # noqa: E731
+    lines = [
+        f"  {s['scene']}: {s['n_particles']} particles, {s['n_elements']} elements, {s['steps']} steps, "
+        f"{s['newton_per_step']:.1f} Newton iterations per step ({s['newton_failed_per_step']:.1f} of them in "
+        f"attempts cut back), peak memory {s['peak_memory_mb']:.0f} MB",
+        "    phase            ms/step",
+    ]
+    for p, v in s["phases"].items():
+        lines.append(f"    {p:<14}{ms(v)}")
+    lines += [
+        f"    {'step':<14}{ms(s['step_time'])}",
+        f"    {'floor':<14}{ms(s['floor'])}   (Delaunay {1e3 * s['delaunay']:.1f} ms + "
+        f"{s['newton_per_step']:.1f} x factorise-and-solve {1e3 * s['factor_solve']:.1f} ms)",
+        f"    step / floor  {s['ratio']:9.2f}",
+    ]
+    return "\n".join(lines)
