@@ -116,6 +116,7 @@ def run_case(name, out=None):
         "steps": len(h),
         "cutbacks": int(h["cutbacks"].sum()) if len(h) else 0,
         "newton": int(h["newton_iterations"].sum()) if len(h) else 0,
+        "newton_failed": int(h["newton_failed"].sum()) if len(h) else 0,
         "volume_drift": float(h["volume"][-1] / initial_volume - 1.0) if len(h) else float("nan"),
         "force_x": float(h["tool_force_x"][-1]) if len(h) else float("nan"),
         "message": "" if result.converged else result.message,
@@ -130,7 +131,7 @@ def main(argv=None):
     p.add_argument("--all", action="store_true", help="include the slow cases")
     p.add_argument("--out", default=None, help="keep each case's results in DIR/<n>")
     args = p.parse_args(argv)
-    print("| case | outcome | steps | cutbacks | Newton its | volume drift | F_x last (N/mm) | wall (s) | stop reason |")
+    print("| case | outcome | steps | cutbacks | Newton its (in cut-back attempts) | volume drift | F_x last (N/mm) | wall (s) | stop reason |")
     print("|---|---|---|---|---|---|---|---|---|")
     for i, (name, (_, slow)) in enumerate(CASES.items()):
         if slow and not args.all:
@@ -138,7 +139,7 @@ def main(argv=None):
         out = os.path.join(args.out, str(i)) if args.out else None
         _, r = run_case(name, out)
         print(
-            f"| {name} | {r['outcome']} | {r['steps']} | {r['cutbacks']} | {r['newton']} | "
+            f"| {name} | {r['outcome']} | {r['steps']} | {r['cutbacks']} | {r['newton']} ({r['newton_failed']}) | "
             + (f"{100 * r['volume_drift']:+.2f} % | {r['force_x']:.4g} |" if r["steps"] else "- | - |")
             + f" {r['wall']:.1f} | {r['message']} |"
         )

@@ -133,7 +133,6 @@ def _run(args):
         load_checkpoint(args.out)  # refuse before the log of the earlier run is touched
     out = prepare_output(args.out, args.overwrite or args.resume)
     handlers = _configure_logging(out, args.verbose, append=args.resume)
-    previous = signal.signal(signal.SIGTERM, _terminate) if _main_thread() else None
     try:
         print(
             f"pfemkit {__version__}: scene '{scene.name}', {len(scene.domain.points)} particles, "
@@ -145,8 +144,6 @@ def _run(args):
             scene, out, overwrite=True, resume=args.resume, progress=None if args.quiet else ProgressBar()
         )
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
         for h in handlers:
             logging.getLogger("pfemkit").removeHandler(h)
             h.close()
@@ -265,14 +262,21 @@ def _bench(args):
             )
     if args.steps is not None and args.steps < 1:
         raise PfemkitError(f"--steps must be positive, got {args.steps}")
-    bench(names, steps=args.steps, json_path=args.json, report=lambda line: print(line, flush=True))
-    print(f"figures in {args.json}")
+    from .io.atomic import write_text
+    from .studies.bench import markdown_table
+
+    document = bench(names, steps=args.steps, json_path=args.json, report=lambda line: print(line, flush=True))
+    table = os.path.splitext(args.json)[0] + ".md"
+    write_text(table, markdown_table(document) + "\n")
+    print(f"figures in {args.json} and {table}")
     return 0
 
 
 def main(argv=None):
     """Entry point of the ``pfemkit`` command."""
     args = _parser().parse_args(argv)
+    # SIGTERM like Ctrl-C: runs close their files and keep a checkpoint, worker pools are stopped
+    previous = signal.signal(signal.SIGTERM, _terminate) if _main_thread() else None
     try:
         commands = {
             "run": _run,
@@ -294,6 +298,9 @@ def main(argv=None):
     except BrokenPipeError:  # output piped into e.g. head: not an error
         sys.stdout = open(os.devnull, "w")
         return 0
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -19,7 +19,7 @@ import json
 import logging
 import os
 import time as clock
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -39,8 +39,10 @@ from .materials.state import MaterialState
 from .mesh_quality import min_angle
 from .particles import Particles
 from .scene import load_scene
+from . import stepping
 from .strategies.base import CloudScale, StepMesh
-from .timing import PhaseTimer, probe_points
+from .stepping import StepFailed
+from .timing import probe_points
 from .transfer import element_to_particles, increments_to_particles, to_elements
 
 log = logging.getLogger(__name__)
@@ -89,14 +91,6 @@ class SimulationResult:
     converged: bool
     message: str
     wall_time: float
-
-
-class StepFailed(Exception):
-    """A (sub)step could not be solved; ``iterations`` counts the Newton iterations it spent."""
-
-    def __init__(self, message, iterations=0):
-        super().__init__(message)
-        self.iterations = iterations
 
 
 def young_modulus(material):
@@ -327,47 +321,8 @@ class Simulation:
         return guess
 
     def advance(self, particles, triangles, t0, t1):
-        """Advance over ``[t0, t1]`` in adaptive substeps; return ``(outcome, cutbacks)``.
-
-        A substep that fails (no convergence, NaN, an inverted element, too
-        deep a penetration) is retried with half the length, down to the
-        floor ``(t1 - t0) / 2**solver.max_cutbacks``; after two easy substeps
-        in a row (at most half the iteration limit) the length doubles again,
-        up to the step. The substeps keep the step's mesh: its connectivity
-        is rebuilt once per step. At the floor :class:`StepFailed` names the
-        substep, the condition and, where known, the place.
-        """
-        options = self.scene.solver
-        floor = (t1 - t0) / 2**options.max_cutbacks
-        easy_iterations = options.max_iterations // 2
-        parts, cutbacks, wasted, failed_iterations = [], 0, 0.0, 0
-        t, h, easy, current = t0, t1 - t0, 0, particles
-        with PhaseTimer() as timer:  # failed attempts' phases count too
-            while t1 - t > 1e-9 * (t1 - t0):
-                h = min(h, t1 - t)
-                attempt = clock.perf_counter()
-                try:
-                    outcome = self.solve(current, triangles, t, t + h)
-                except StepFailed as exc:
-                    wasted += clock.perf_counter() - attempt  # a failed solve counts as solve time
-                    failed_iterations += exc.iterations
-                    if h <= floor * (1.0 + 1e-9):
-                        raise StepFailed(
-                            f"{exc} in substep t = {t:.6g} .. {t + h:.6g} (dt {h:.3g} is the floor, "
-                            f"after {cutbacks} cutbacks)",
-                            failed_iterations,
-                        ) from None
-                    log.warning("t=%.6g: %s; cutting the substep to dt = %.3g", t, exc, h / 2)
-                    h, easy, cutbacks = h / 2, 0, cutbacks + 1
-                    continue
-                parts.append((h, outcome))
-                t, current = t + h, outcome.particles
-                easy = easy + 1 if outcome.iterations <= easy_iterations else 0
-                if easy >= 2 and h < t1 - t0:
-                    h, easy = 2 * h, 0
-        combined = _combined([o for _, o in parts], wasted, min(h for h, _ in parts))
-        times = {**combined.times, **timer.totals}
-        return replace(combined, times=times, failed_iterations=failed_iterations), cutbacks
+        """Advance over ``[t0, t1]`` in adaptive substeps (:func:`pfemkit.stepping.advance`)."""
+        return stepping.advance(self.solve, particles, triangles, t0, t1, self.scene.solver)
 
     # -- step 7 -----------------------------------------------------------------------
     def refine(self, before, after, mesh, outcome):
@@ -408,24 +363,6 @@ def _where(problem, result, x_n):
         return ""
     x = x_n[int(np.nanargmax(force))]
     return f"; largest residual at particle ({x[0]:.6g}, {x[1]:.6g})"
-
-
-def _combined(outcomes, wasted, dt_min):
-    """One step's outcome from its substeps: the last one's end state, the sums of the counts."""
-    first, last = outcomes[0], outcomes[-1]
-    times = {k: sum(o.times.get(k, 0.0) for o in outcomes) for k in {k for o in outcomes for k in o.times}}
-    times.setdefault("solve", 0.0)
-    times["solve"] += wasted
-    return replace(
-        last,
-        areas_start=first.areas_start,
-        iterations=sum(o.iterations for o in outcomes),
-        residuals=[r for o in outcomes for r in o.residuals],
-        augmentations=sum(o.augmentations for o in outcomes),
-        times=times,
-        substeps=len(outcomes),
-        dt_min=dt_min,
-    )
 
 
 def _check_triangles(triangles, n, name):
@@ -508,7 +445,11 @@ def simulate(scene, out=None, *, overwrite=False, resume=False, progress=None):
             moved = outcome.particles.updated(v=velocity)
             refined, n_inserted, n_relocated, t_refine = sim.refine(particles, moved, mesh, outcome)
             quality = min_angle(particles.x, mesh.triangles)
-            _check_finite(step, refined, outcome)
+            bad = _non_finite(refined, outcome)
+            if bad:
+                converged, message = False, f"step {step} (t = {t1:.6g}) produced non-finite {bad}; it was not written"
+                log.error(message)
+                break
             particles, triangles, stress = refined, mesh.triangles, outcome.stress
             output_start = clock.perf_counter()
             if series and (step % scene.output.every == 0 or step == steps):
@@ -539,8 +480,9 @@ def simulate(scene, out=None, *, overwrite=False, resume=False, progress=None):
     return SimulationResult(scene, history, particles, triangles, stress, converged, message, wall)
 
 
-def _check_finite(step, particles, outcome):
-    """Refuse to record a step whose results are not finite (nothing NaN reaches the output)."""
-    for name, value in (("positions", particles.x), ("state", particles.state), ("stress", outcome.stress)):
+def _non_finite(particles, outcome):
+    """What of a step's results is not finite (empty if all is): such a step is never recorded."""
+    for name, value in (("positions", particles.x), ("material state", particles.state), ("stresses", outcome.stress)):
         if not np.all(np.isfinite(value)):
-            raise PfemkitError(f"step {step} produced non-finite particle {name}; nothing of it was written")
+            return name
+    return ""

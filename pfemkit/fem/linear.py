@@ -1,7 +1,7 @@
 """The sparse direct solver behind every Newton correction.
 
-``scipy`` (SuperLU with COLAMD ordering) is always there and is the
-default. Intel MKL PARDISO through ``pypardiso`` (``pip install
+``scipy`` (SuperLU; see :func:`superlu_ordering`) is always there and is
+the default. Intel MKL PARDISO through ``pypardiso`` (``pip install
 "pfemkit[fast]"``) is taken automatically when it is installed: it is
 multithreaded and several times faster on large meshes. ``solver.linear``
 in a scene forces one (``"superlu"`` or ``"pardiso"``); ``summary.json``
@@ -35,6 +35,13 @@ def resolve(kind="auto"):
     return kind
 
 
+@functools.cache
+def _pardiso_solver():
+    import pypardiso
+
+    return pypardiso.PyPardisoSolver()  # real non-symmetric (mtype 11)
+
+
 def solver_name(kind="auto"):
     """A readable name of the solver ``kind`` resolves to, for reports."""
     return {"superlu": "scipy SuperLU (COLAMD)", "pardiso": "MKL PARDISO (pypardiso)"}[resolve(kind)]
@@ -43,9 +50,23 @@ def solver_name(kind="auto"):
 def spsolve(matrix, rhs, kind="auto"):
     """Solve ``matrix x = rhs`` (one factorisation and solve); ``RuntimeError`` if singular."""
     if resolve(kind) == "pardiso":
-        import pypardiso
-
-        return pypardiso.spsolve(matrix.tocsr(), rhs)
+        solver = _pardiso_solver()
+        # pypardiso keeps the last factorisation and reuses it for an equal matrix; every call
+        # here factorises afresh, as SuperLU does (and as the benchmark's floor assumes)
+        solver.remove_stored_factorization()
+        return solver.solve(matrix.tocsr(), rhs)
     import scipy.sparse.linalg as spla
 
-    return spla.spsolve(matrix, rhs)
+    return spla.spsolve(matrix, rhs, permc_spec=superlu_ordering(matrix.shape[0]))
+
+
+def superlu_ordering(n):
+    """SuperLU's column ordering for ``n`` unknowns: COLAMD.
+
+    Measured on the mixed P1-P1 cutting tangent of 5.7k particles (16,744
+    unknowns): COLAMD factorises and solves in 0.15 s; minimum degree on
+    ``A + A^T`` leaves a third less fill but takes 1.27 s, the ordering itself
+    being slow in SuperLU, with any pivot threshold from 1 to 0.01. ``n`` is
+    kept in the signature for a size-dependent choice.
+    """
+    return "COLAMD"

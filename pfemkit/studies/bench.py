@@ -80,15 +80,16 @@ def examples_dir():
 
 def _floor(points, matrix):
     """Seconds for one Delaunay of ``points`` and for one factorisation and solve of ``matrix``."""
-    import scipy.sparse.linalg as spla
     import triangle
+
+    from ..fem.linear import spsolve
 
     start = time.perf_counter()
     triangle.triangulate({"vertices": np.asarray(points, dtype=float)}, "Q")
     delaunay = time.perf_counter() - start
     K, rhs = matrix
     start = time.perf_counter()
-    spla.spsolve(K, rhs)
+    spsolve(K, rhs)  # the solver Newton uses
     return delaunay, time.perf_counter() - start
 
 
@@ -159,6 +160,8 @@ def summarize(result):
     phases = {p: float(np.mean([r["phases"][p] for r in rows])) for p in PHASES} if rows else {}
     step_time = mean("step_time")
     phases["other"] = step_time - sum(phases.values())
+    # the first step meets the tool: its Newton struggles most, and more so on finer clouds
+    later = [r["step_time"] for r in rows[1:]]
     return {
         "scene": result["scene"],
         "notes": result["notes"],
@@ -166,6 +169,7 @@ def summarize(result):
         "n_elements": rows[-1]["n_elements"] if rows else 0,
         "steps": len(rows),
         "step_time": step_time,
+        "step_time_after_first": float(np.mean(later)) if later else None,
         "newton_per_step": mean("newton_iterations"),
         "newton_failed_per_step": mean("newton_failed"),
         "floor": mean("floor"),
@@ -178,13 +182,13 @@ def summarize(result):
     }
 
 
-def scaling_exponent(summaries):
-    """Least-squares ``p`` of ``step_time ~ N^p`` over the scaling family (``None`` with fewer than 2)."""
-    family = [s for s in summaries if SCENES[s["scene"]].family and s["steps"]]
+def scaling_exponent(summaries, key="step_time"):
+    """Least-squares ``p`` of ``summary[key] ~ N^p`` over the scaling family (``None`` with fewer than 2)."""
+    family = [s for s in summaries if SCENES[s["scene"]].family and s["steps"] and s.get(key) is not None]
     if len(family) < 2:
         return None
     n = np.log([s["n_particles"] for s in family])
-    t = np.log([s["step_time"] for s in family])
+    t = np.log([s[key] for s in family])
     return float(np.polyfit(n, t, 1)[0])
 
 
@@ -207,12 +211,17 @@ def bench(names, *, steps=None, json_path=None, report=print):
         summaries.append(summary)
         report(format_summary(summary))
     exponent = scaling_exponent(summaries)
+    later = scaling_exponent(summaries, "step_time_after_first")
     if exponent is not None:
-        report(f"scaling: step time ~ N^{exponent:.2f} over the large family")
+        report(
+            f"scaling over the large family: step time ~ N^{exponent:.2f} over all steps, "
+            f"N^{later:.2f} without the first (the tool meeting the workpiece)"
+        )
     document = {
         "machine": machine(),
         "linear_solver": solver_name(),
         "scaling_exponent": exponent,
+        "scaling_exponent_after_first_step": later,
         "scenes": summaries,
     }
     if json_path:
@@ -257,4 +266,34 @@ def format_summary(s):
         f"{s['newton_per_step']:.1f} x factorise-and-solve {1e3 * s['factor_solve']:.1f} ms)",
         f"    step / floor  {s['ratio']:9.2f}",
     ]
+    return "\n".join(lines)
+
+
+def markdown_table(document):
+    """The benchmark document as two Markdown tables (totals, then the phases in ms per step)."""
+    scenes = [s for s in document["scenes"] if not s["error"]]
+    head = "| scene | particles | steps | Newton its/step (cut back) | step (ms) | floor (ms) | step / floor | peak memory (MB) |"
+    lines = [head, "|---|---|---|---|---|---|---|---|"]
+    for s in scenes:
+        lines.append(
+            f"| {s['scene']} | {s['n_particles']} | {s['steps']} | {s['newton_per_step']:.1f} "
+            f"({s['newton_failed_per_step']:.1f}) | {1e3 * s['step_time']:.0f} | {1e3 * s['floor']:.0f} | "
+            f"{s['ratio']:.2f} | {s['peak_memory_mb']:.0f} |"
+        )
+    phases = list(scenes[0]["phases"]) if scenes else []
+    lines += ["", "| ms per step | " + " | ".join(s["scene"] for s in scenes) + " |"]
+    lines.append("|---|" + "---|" * len(scenes))
+    for p in phases:
+        lines.append(f"| {p} | " + " | ".join(f"{1e3 * s['phases'][p]:.1f}" for s in scenes) + " |")
+    lines.append("| Delaunay (floor) | " + " | ".join(f"{1e3 * s['delaunay']:.1f}" for s in scenes) + " |")
+    lines.append(
+        "| factorise + solve (floor, each) | " + " | ".join(f"{1e3 * s['factor_solve']:.1f}" for s in scenes) + " |"
+    )
+    if document.get("scaling_exponent") is not None:
+        lines += [
+            "",
+            f"Over the large family, step time ~ N^{document['scaling_exponent']:.2f} over all steps and "
+            f"N^{document['scaling_exponent_after_first_step']:.2f} without the first step. "
+            f"Solver: {document['linear_solver']}.",
+        ]
     return "\n".join(lines)

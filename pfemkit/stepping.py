@@ -1,0 +1,88 @@
+"""Adaptive substeps: halve a step that fails, let it grow back after easy substeps.
+
+:func:`advance` drives a ``solve(particles, triangles, t0, t1)`` that returns
+an outcome (a dataclass with ``particles``, ``iterations``, ``residuals``,
+``augmentations``, ``areas_start`` and ``times``) or raises
+:class:`StepFailed`. A failure is anything the solve reports: Newton not
+converging within its limit, a NaN or Inf residual, no step length keeping
+every element uninverted, a contact penetration beyond
+``solver.max_penetration``.
+"""
+
+import logging
+import time as clock
+from dataclasses import replace
+
+from .timing import PhaseTimer
+
+log = logging.getLogger(__name__)
+
+
+class StepFailed(Exception):
+    """A (sub)step could not be solved; ``iterations`` counts the Newton iterations it spent."""
+
+    def __init__(self, message, iterations=0):
+        super().__init__(message)
+        self.iterations = iterations
+
+
+def advance(solve, particles, triangles, t0, t1, options):
+    """Advance over ``[t0, t1]`` in substeps; return ``(outcome, cutbacks)``.
+
+    A substep that fails is retried with half the length, down to the floor
+    ``(t1 - t0) / 2**options.max_cutbacks``; after two easy substeps in a row
+    (at most half of ``options.max_iterations`` each) the length doubles
+    again, up to the step. The substeps keep the step's mesh: its
+    connectivity is rebuilt once per step. At the floor :class:`StepFailed`
+    names the substep and the condition (and the solve's own message says
+    where). The combined outcome carries the last substep's state, the sums
+    of the counts and times, the number of substeps, the shortest one and the
+    Newton iterations spent in attempts that were cut back.
+    """
+    floor = (t1 - t0) / 2**options.max_cutbacks
+    easy_iterations = options.max_iterations // 2
+    parts, cutbacks, wasted, failed_iterations = [], 0, 0.0, 0
+    t, h, easy, current = t0, t1 - t0, 0, particles
+    with PhaseTimer() as timer:  # failed attempts' phases count too
+        while t1 - t > 1e-9 * (t1 - t0):
+            h = min(h, t1 - t)
+            attempt = clock.perf_counter()
+            try:
+                outcome = solve(current, triangles, t, t + h)
+            except StepFailed as exc:
+                wasted += clock.perf_counter() - attempt  # a failed solve counts as solve time
+                failed_iterations += exc.iterations
+                if h <= floor * (1.0 + 1e-9):
+                    raise StepFailed(
+                        f"{exc} in substep t = {t:.6g} .. {t + h:.6g} (dt {h:.3g} is the floor, "
+                        f"after {cutbacks} cutbacks)",
+                        failed_iterations,
+                    ) from None
+                log.warning("t=%.6g: %s; cutting the substep to dt = %.3g", t, exc, h / 2)
+                h, easy, cutbacks = h / 2, 0, cutbacks + 1
+                continue
+            parts.append((h, outcome))
+            t, current = t + h, outcome.particles
+            easy = easy + 1 if outcome.iterations <= easy_iterations else 0
+            if easy >= 2 and h < t1 - t0:
+                h, easy = 2 * h, 0
+    combined = _combined([o for _, o in parts], wasted, min(h for h, _ in parts))
+    times = {**combined.times, **timer.totals}
+    return replace(combined, times=times, failed_iterations=failed_iterations), cutbacks
+
+
+def _combined(outcomes, wasted, dt_min):
+    """One step's outcome from its substeps: the last one's end state, the sums of the counts."""
+    first, last = outcomes[0], outcomes[-1]
+    times = {k: sum(o.times.get(k, 0.0) for o in outcomes) for k in {k for o in outcomes for k in o.times}}
+    times["solve"] = times.get("solve", 0.0) + wasted
+    return replace(
+        last,
+        areas_start=first.areas_start,
+        iterations=sum(o.iterations for o in outcomes),
+        residuals=[r for o in outcomes for r in o.residuals],
+        augmentations=sum(o.augmentations for o in outcomes),
+        times=times,
+        substeps=len(outcomes),
+        dt_min=dt_min,
+    )

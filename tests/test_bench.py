@@ -1,0 +1,56 @@
+"""The benchmark's bookkeeping: per-step floor on the same data, phase sums, the scaling fit."""
+
+import os
+
+import numpy as np
+import pytest
+
+from pfemkit.studies import bench
+
+SMALL = os.path.join(os.path.dirname(__file__), "data", "small_cut.toml")
+
+
+def test_run_one_measures_step_floor_and_phases():
+    spec = bench.BenchScene("small", SMALL, ("time.steps=30", "time.t_end=0.3"), steps=4)
+    result = bench.run_one(spec)
+    assert [r["step"] for r in result["steps"]] == [1, 2, 3, 4]
+    summary = bench.summarize(result)
+    for r in result["steps"]:
+        assert r["delaunay"] > 0 and r["factor_solve"] > 0
+        assert r["floor"] == pytest.approx(r["delaunay"] + (r["newton_iterations"]) * r["factor_solve"])
+        # the measured phases never exceed the step they are part of
+        assert sum(r["phases"].values()) <= r["step_time"] * 1.0001
+    assert summary["n_particles"] == 147 and summary["peak_memory_mb"] > 10
+    assert summary["ratio"] == pytest.approx(summary["step_time"] / summary["floor"])
+    assert sum(summary["phases"].values()) == pytest.approx(summary["step_time"])  # "other" closes the sum
+
+
+def test_scaling_exponent_recovers_a_power_law():
+    n = np.array([5000, 20000, 50000])
+    summaries = [
+        {"scene": name, "n_particles": int(k), "step_time": 3e-5 * k**1.2, "steps": 3}
+        for name, k in zip(["large-5k", "large-20k", "large-50k"], n)
+    ]
+    summaries.append({"scene": "apfem-coarse", "n_particles": 700, "step_time": 99.0, "steps": 3})  # not in the family
+    assert bench.scaling_exponent(summaries) == pytest.approx(1.2, abs=1e-12)
+
+
+def test_linear_solver_default_and_solution():
+    import scipy.sparse as sp
+
+    from pfemkit.fem import linear
+
+    assert linear.resolve("superlu") == "superlu"
+    assert linear.resolve("auto") in ("superlu", "pardiso")
+    A = sp.diags([np.full(9, -1.0), np.full(10, 4.0), np.full(9, -1.0)], [-1, 0, 1], format="csr")
+    b = np.arange(10.0)
+    np.testing.assert_allclose(A @ linear.spsolve(A, b, "superlu"), b, atol=1e-12)
+
+
+def test_scaling_exponent_of_another_key():
+    summaries = [
+        {"scene": name, "n_particles": k, "step_time": 1.0, "step_time_after_first": 2e-4 * k, "steps": 3}
+        for name, k in zip(["large-5k", "large-20k", "large-50k"], [5000, 20000, 50000])
+    ]
+    assert bench.scaling_exponent(summaries) == pytest.approx(0.0, abs=1e-12)
+    assert bench.scaling_exponent(summaries, "step_time_after_first") == pytest.approx(1.0, abs=1e-12)
