@@ -50,6 +50,11 @@ def predict(problem, guess, extrapolated=None, linear_kind="auto"):
     solves ``K(0) dz = -R(0)`` with the prescribed increments as data, which
     spreads the motion over the body with the start-of-step (elastic)
     stiffness. Returns the iterate, or the plain start if that fails.
+
+    With ``extrapolated`` (the increment at the particles' last velocity) it
+    is returned when its residual is below the plain start's, without the
+    linear solve; otherwise the linearised predictor is computed and the one
+    of the two with the smaller residual is returned.
     """
     plain = problem.start(guess)
     if not np.any(problem.fixed_values):
