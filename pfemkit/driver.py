@@ -214,7 +214,9 @@ class Simulation:
             if guess is None:
                 start_guess = system.initial_guess(particles.pressure[active])
                 extrapolated = self._extrapolated(start_guess, x_n, particles.v[active], t1 - t0)
-                guess = newton.predict(problem, start_guess, extrapolated, self.scene.solver.linear)
+                guess = newton.predict(
+                    problem, start_guess, extrapolated, self.scene.solver.linear, project=self._out_of_tool(x_n)
+                )
             result = newton.solve(problem, problem.start(guess), self.scene.solver)
             iterations += result.iterations
             residuals += result.residuals
@@ -304,6 +306,19 @@ class Simulation:
         reach = 2.0 * self.scale.spacing + 2.0 * motion
         distance = self.tool.closest(x_n[nodes]).signed_distance if len(nodes) else np.zeros(0)
         return nodes[distance < reach]
+
+    def _out_of_tool(self, x_n):
+        """``z -> z`` with the displacement increments of particles inside the tool cut back to its outline."""
+        if self.tool is None:
+            return None
+
+        def project(z):
+            out = z.copy()
+            x = x_n + z[: 2 * len(x_n)].reshape(-1, 2)
+            out[: 2 * len(x_n)] = (self.tool.pushed_out(x) - x_n).ravel()
+            return out
+
+        return project
 
     def _extrapolated(self, start_guess, x_n, velocity, dt):
         """The increment at the particles' last velocity, kept out of the tool.

@@ -117,13 +117,17 @@ def test_floor_stop_names_step_condition_and_place(tmp_path):
     assert stopped.returncode == 3, stopped.stderr
     line = [s for s in stopped.stderr.splitlines() if "solver stopped" in s]
     assert len(line) == 1
-    assert "step 1 " in line[0] and "no convergence in 3 iterations" in line[0]
+    import re
+
+    match = re.search(r"step (\d+) \(t = ", line[0])
+    assert match and "no convergence in 3 iterations" in line[0]
     assert "largest residual at particle (" in line[0] and "is the floor" in line[0]
     assert "Traceback" not in stopped.stderr
     assert (out / "summary.json").is_file()
     from pfemkit.io.checkpoint import load_checkpoint
 
-    assert load_checkpoint(out).step == 0  # the initial state: resumable even from step 1
+    # the last completed step (0, the initial state, if the first one failed) is resumable
+    assert load_checkpoint(out).step == int(match.group(1)) - 1
 
 
 def test_deep_penetration_is_a_failed_substep(tmp_path):

@@ -41,7 +41,7 @@ def _norm(problem, ev, z):
     return r, float(np.linalg.norm(r[problem.free]))
 
 
-def predict(problem, guess, extrapolated=None, linear_kind="auto"):
+def predict(problem, guess, extrapolated=None, linear_kind="auto", project=None):
     """Linearised predictor from the start of the step.
 
     Imposing the prescribed increments on the boundary particles alone puts
@@ -53,8 +53,11 @@ def predict(problem, guess, extrapolated=None, linear_kind="auto"):
 
     With ``extrapolated`` (the increment at the particles' last velocity) it
     is returned when its residual is below the plain start's, without the
-    linear solve; otherwise the linearised predictor is computed and the one
-    of the two with the smaller residual is returned.
+    linear solve; otherwise the linearised predictor is computed. ``project(z)``,
+    if given, maps an iterate to an admissible one (particles put back out of
+    the tool): the linearised predictor knows nothing of a contact that
+    starts within the step, so it is also tried projected, and the one with
+    the smaller residual is returned.
     """
     plain = problem.start(guess)
     if not np.any(problem.fixed_values):
@@ -67,14 +70,16 @@ def predict(problem, guess, extrapolated=None, linear_kind="auto"):
         if r_extrapolated < r_plain:  # (equal: no velocity yet)
             log.debug("predictor: extrapolated |R| %.3e (plain %.3e)", r_extrapolated, r_plain)
             return extrapolated
-    predicted = _linear_predictor(problem, guess, plain, linear_kind)
-    if extrapolated is None:
-        return predicted
-    r_linear = _residual_norm(problem, predicted)
-    log.debug("predictor |R|: linear %.3e, extrapolated %.3e", r_linear, r_extrapolated)
-    if not np.isfinite(min(r_linear, r_extrapolated)):
-        return plain
-    return predicted if r_linear <= r_extrapolated else extrapolated
+    # here the extrapolated start is no better than the plain one, and a small residual of the
+    # plain start is misleading (all the motion sits in one layer of elements): not a candidate
+    linear = _linear_predictor(problem, guess, plain, linear_kind)
+    if project is None:
+        return linear
+    candidates = {"linear": linear, "linear, projected": problem.start(project(linear))}
+    norms = {name: _residual_norm(problem, z) for name, z in candidates.items()}
+    log.debug("predictor |R|: %s", ", ".join(f"{k} {v:.3e}" for k, v in norms.items()))
+    best = min(norms, key=norms.get)
+    return candidates[best] if np.isfinite(norms[best]) else plain
 
 
 def _residual_norm(problem, z):
@@ -119,7 +124,10 @@ def solve(problem, z0, options):
         return NewtonResult(z, None, False, 0, history, f"initial state inadmissible: {exc}")
     R, rnorm = _norm(problem, ev, z)
     last_du, first = np.inf, 1.0
-    for it in range(options.max_iterations + 1):
+    limit = options.max_iterations
+    it = -1
+    while it < limit:
+        it += 1
         tol = options.residual_tolerance * problem.reference(ev)
         history.append(rnorm)
         log.debug("newton it %d |R| = %.3e (tol %.3e) |du| = %.3e", it, rnorm, tol, last_du)
@@ -127,8 +135,14 @@ def solve(problem, z0, options):
             return NewtonResult(z, ev, False, it, history, "residual is NaN or Inf")
         if rnorm <= tol and (it == 0 or last_du <= options.increment_tolerance * problem.length):
             return NewtonResult(z, ev, True, it, history)
-        if it == options.max_iterations:
-            break
+        if it == limit:
+            # an iteration that is converging fast is not cut off at the limit (up to twice it):
+            # halving the step there would throw away the work that is about to succeed
+            fast = len(history) >= 2 and history[-1] < 0.1 * history[-2]
+            if fast and limit < 2 * options.max_iterations:
+                limit += 1
+            else:
+                break
         free = problem.free
         with phase("assemble"):
             K = problem.free_jacobian(ev, z)
@@ -147,9 +161,7 @@ def solve(problem, z0, options):
         last_du = step * float(np.max(np.abs(dz[: problem.n_u]), initial=0.0))
         if options.line_search == "residual":
             first = min(1.0, 4.0 * step)
-    return NewtonResult(
-        z, ev, False, options.max_iterations, history, f"no convergence in {options.max_iterations} iterations"
-    )
+    return NewtonResult(z, ev, False, limit, history, f"no convergence in {limit} iterations")
 
 
 def _line_search(problem, z, dz, rnorm, options, first=1.0):
