@@ -41,7 +41,9 @@ def test_linear_solver_default_and_solution():
     from pfemkit.fem import linear
 
     assert linear.resolve("superlu") == "superlu"
-    assert linear.resolve("auto") in ("superlu", "pardiso")
+    assert linear.resolve("auto", 100) == "superlu"  # small systems: SuperLU even with PARDISO installed
+    expected = "pardiso" if linear.pardiso_available() else "superlu"
+    assert linear.resolve("auto", linear.PARDISO_FROM) == expected
     A = sp.diags([np.full(9, -1.0), np.full(10, 4.0), np.full(9, -1.0)], [-1, 0, 1], format="csr")
     b = np.arange(10.0)
     np.testing.assert_allclose(A @ linear.spsolve(A, b, "superlu"), b, atol=1e-12)

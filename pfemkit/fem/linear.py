@@ -2,8 +2,9 @@
 
 ``scipy`` (SuperLU; see :func:`superlu_ordering`) is always there and is
 the default. Intel MKL PARDISO through ``pypardiso`` (``pip install
-"pfemkit[fast]"``) is taken automatically when it is installed: it is
-multithreaded and several times faster on large meshes. ``solver.linear``
+"pfemkit[fast]"``) is taken automatically when it is installed, for systems
+of :data:`PARDISO_FROM` unknowns and more: it is multithreaded and two to
+three times faster there, while SuperLU wins on small ones. ``solver.linear``
 in a scene forces one (``"superlu"`` or ``"pardiso"``); ``summary.json``
 names the one a run used.
 """
@@ -26,10 +27,21 @@ def pardiso_available():
     return True
 
 
-def resolve(kind="auto"):
-    """The concrete solver for ``kind``: ``"pardiso"`` when asked or available, else ``"superlu"``."""
+# below this many unknowns SuperLU is faster here: PARDISO's per-call overhead and threads
+# cost more than they save (docs/performance.md: 12 against 22 ms at 2.2k unknowns, 53
+# against 67 ms at 6.3k; 1.97 against 0.77 s at 67k)
+PARDISO_FROM = 15000
+
+
+def resolve(kind="auto", n=None):
+    """The concrete solver for ``kind`` and ``n`` unknowns: ``"superlu"`` or ``"pardiso"``.
+
+    ``"auto"`` takes PARDISO when it is installed and the system has at least
+    :data:`PARDISO_FROM` unknowns (or ``n`` is not given), SuperLU otherwise.
+    """
     if kind == "auto":
-        return "pardiso" if pardiso_available() else "superlu"
+        large = n is None or n >= PARDISO_FROM
+        return "pardiso" if pardiso_available() and large else "superlu"
     if kind == "pardiso" and not pardiso_available():
         raise RuntimeError('solver.linear = "pardiso" needs pypardiso: pip install "pfemkit[fast]"')
     return kind
@@ -44,12 +56,15 @@ def _pardiso_solver():
 
 def solver_name(kind="auto"):
     """A readable name of the solver ``kind`` resolves to, for reports."""
-    return {"superlu": "scipy SuperLU (COLAMD)", "pardiso": "MKL PARDISO (pypardiso)"}[resolve(kind)]
+    names = {"superlu": "scipy SuperLU (COLAMD)", "pardiso": "MKL PARDISO (pypardiso)"}
+    if kind == "auto" and pardiso_available():
+        return f"{names['superlu']} below {PARDISO_FROM} unknowns, {names['pardiso']} from there"
+    return names[resolve(kind)]
 
 
 def spsolve(matrix, rhs, kind="auto"):
     """Solve ``matrix x = rhs`` (one factorisation and solve); ``RuntimeError`` if singular."""
-    if resolve(kind) == "pardiso":
+    if resolve(kind, matrix.shape[0]) == "pardiso":
         solver = _pardiso_solver()
         # pypardiso keeps the last factorisation and reuses it for an equal matrix; every call
         # here factorises afresh, as SuperLU does (and as the benchmark's floor assumes)
