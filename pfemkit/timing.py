@@ -22,20 +22,28 @@ _timer = contextvars.ContextVar("pfemkit_phase_timer", default=None)
 _probe = contextvars.ContextVar("pfemkit_probe", default=None)
 
 
-class PhaseTimer:
-    """Context manager accumulating the seconds spent in each named phase."""
+class _Active:
+    """Context manager that makes ``self`` the value of the context variable ``_var`` while open."""
 
-    def __init__(self):
-        self.totals = defaultdict(float)
-        self._token = None
+    _var = None
+    _token = None
 
     def __enter__(self):
-        self._token = _timer.set(self)
+        self._token = self._var.set(self)
         return self
 
     def __exit__(self, *exc):
-        _timer.reset(self._token)
+        self._var.reset(self._token)
         return False
+
+
+class PhaseTimer(_Active):
+    """Context manager accumulating the seconds spent in each named phase."""
+
+    _var = _timer
+
+    def __init__(self):
+        self.totals = defaultdict(float)
 
 
 @contextmanager
@@ -52,21 +60,14 @@ def phase(name):
         timer.totals[name] += time.perf_counter() - start
 
 
-class Probe:
+class Probe(_Active):
     """Context manager that keeps the last meshed positions and the last factorised matrix."""
+
+    _var = _probe
 
     def __init__(self):
         self.points = None
         self.matrix = None
-        self._token = None
-
-    def __enter__(self):
-        self._token = _probe.set(self)
-        return self
-
-    def __exit__(self, *exc):
-        _probe.reset(self._token)
-        return False
 
 
 def probe_points(points):
