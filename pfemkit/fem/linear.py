@@ -1,6 +1,6 @@
 """The sparse direct solver behind every Newton correction.
 
-``scipy`` (SuperLU; see :func:`superlu_ordering`) is always there and is
+``scipy`` (SuperLU with scipy's COLAMD ordering) is always there and is
 the default. Intel MKL PARDISO through ``pypardiso`` (``pip install
 "pfemkit[fast]"``) is taken automatically when it is installed, for systems
 of :data:`PARDISO_FROM` unknowns and more: it is multithreaded and two to
@@ -72,16 +72,7 @@ def spsolve(matrix, rhs, kind="auto"):
         return solver.solve(matrix.tocsr(), rhs)
     import scipy.sparse.linalg as spla
 
-    return spla.spsolve(matrix, rhs, permc_spec=superlu_ordering(matrix.shape[0]))
-
-
-def superlu_ordering(n):
-    """SuperLU's column ordering for ``n`` unknowns: COLAMD.
-
-    Measured on the mixed P1-P1 cutting tangent of 5.7k particles (16,744
-    unknowns): COLAMD factorises and solves in 0.15 s; minimum degree on
-    ``A + A^T`` leaves a third less fill but takes 1.27 s, the ordering itself
-    being slow in SuperLU, with any pivot threshold from 1 to 0.01. ``n`` is
-    kept in the signature for a size-dependent choice.
-    """
-    return "COLAMD"
+    # COLAMD, scipy's default: on the 5.7k-particle cutting tangent (16,744 unknowns) it
+    # factorises and solves in 0.15 s; minimum degree on A + A^T leaves a third less fill
+    # but takes 1.27 s, SuperLU's ordering itself being slow, for any pivot threshold 1 .. 0.01
+    return spla.spsolve(matrix, rhs)

@@ -73,10 +73,14 @@ def predict(problem, guess, extrapolated=None, linear_kind="auto", project=None)
     # here the extrapolated start is no better than the plain one, and a small residual of the
     # plain start is misleading (all the motion sits in one layer of elements): not a candidate
     linear = _linear_predictor(problem, guess, plain, linear_kind)
+    r_linear = _residual_norm(problem, linear)  # also the admissibility check
+    if not np.isfinite(r_linear):
+        linear, r_linear = plain, _residual_norm(problem, plain)
     if project is None:
         return linear
-    candidates = {"linear": linear, "linear, projected": problem.start(project(linear))}
-    norms = {name: _residual_norm(problem, z) for name, z in candidates.items()}
+    projected = problem.start(project(linear))
+    candidates = {"linear": linear, "linear, projected": projected}
+    norms = {"linear": r_linear, "linear, projected": _residual_norm(problem, projected)}
     log.debug("predictor |R|: %s", ", ".join(f"{k} {v:.3e}" for k, v in norms.items()))
     best = min(norms, key=norms.get)
     return candidates[best] if np.isfinite(norms[best]) else plain
@@ -103,7 +107,6 @@ def _linear_predictor(problem, guess, plain, linear_kind):
         z[fixed] = problem.fixed_values
         if not np.all(np.isfinite(z)):
             return plain
-        problem.evaluate(z, tangent=False)  # admissible?
     except (InadmissibleState, RuntimeError):
         return plain
     return z
