@@ -69,6 +69,7 @@ class ProgressBar:
         self.tty = stream.isatty()
         self.start = time.perf_counter()
         self._last_pct = -1
+        self._first = None  # steps done before this process (a resumed run), for the ETA
 
     def __call__(self, step, steps, t, row):
         frac = step / steps
@@ -78,7 +79,9 @@ class ProgressBar:
         self._last_pct = pct
         filled = int(self.width * frac)
         elapsed = time.perf_counter() - self.start
-        eta = elapsed / frac - elapsed if frac > 0 else 0.0
+        if self._first is None:
+            self._first = step - 1
+        eta = elapsed / (step - self._first) * (steps - step)
         line = (
             f"[{'#' * filled}{'.' * (self.width - filled)}] {pct:3d}% step {step}/{steps} "
             f"t={t:.4g} newton={int(row['newton_iterations'])}"

@@ -355,6 +355,7 @@ class Simulation:
             element_state=outcome.element_state,
             boundary_nodes=np.unique(boundary_edges(mesh.triangles)),
             scale=self.scale,
+            tool=self.tool,
         )
         refined = refiner.refine(after, view)
         name = self.scene.strategy_names.get("refine", "refiner")

@@ -147,6 +147,27 @@ class RigidTool:
         """Diagonal of the tool's bounding box."""
         return float(np.linalg.norm(np.ptp(self.vertices, axis=0)))
 
+    def intruded_elements(self, points, triangles):
+        """Mask of the triangles that a vertex of the tool's outline lies strictly inside.
+
+        With every node outside the (convex) tool, this is how the tool pokes
+        into an element: its rounded edge, whose arc vertices are the
+        outline's, sits inside a triangle whose nodes slide around it.
+        """
+        hit = np.zeros(len(triangles), dtype=bool)
+        if len(triangles) == 0:
+            return hit
+        p = points[triangles]
+        low, high = p.min(axis=1), p.max(axis=1)
+        for v in self.vertices:
+            near = np.flatnonzero(np.all((low < v) & (v < high), axis=1))
+            if len(near) == 0:
+                continue
+            a, b, c = p[near, 0], p[near, 1], p[near, 2]
+            s1, s2, s3 = _side(a, b, v), _side(b, c, v), _side(c, a, v)
+            hit[near[((s1 > 0) & (s2 > 0) & (s3 > 0)) | ((s1 < 0) & (s2 < 0) & (s3 < 0))]] = True
+        return hit
+
     def overlapping_elements(self, points, triangles, tolerance):
         """Mask of the paper's bad elements (§2.2).
 
@@ -161,3 +182,8 @@ class RigidTool:
         on[used] = self.closest(points[used]).signed_distance <= tolerance
         centroid_in = self.contains(points[triangles].mean(axis=1))
         return (on[triangles].sum(axis=1) >= 2) & centroid_in
+
+
+def _side(a, b, v):
+    """``> 0`` where ``v`` lies left of each segment ``a -> b`` (rows of ``a``, ``b``)."""
+    return (b[:, 0] - a[:, 0]) * (v[1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (v[0] - a[:, 0])

@@ -66,7 +66,65 @@ def test_minimum_distance_and_cap():
     assert len(capped) == len(after) + 5
 
 
-@pytest.mark.parametrize("bad", [{"mu": 1.0}, {"min_distance": -0.1}, {"max_particles": 0}, {"mu": float("nan")}])
+def _wedge_step():
+    """One triangle that a downward wedge (tip at the origin) pokes into; its nodes are all outside."""
+    from pfemkit.tool import RigidTool
+
+    tool = RigidTool([[0.0, 0.0], [1.0, 1.0], [-1.0, 1.0]], rake_angle=0, clearance_angle=0, edge_radius=0, depth_of_cut=0)
+    pts = np.array([[-0.5, 0.3], [0.5, 0.3], [0.0, -0.5]])
+    tri = np.array([[2, 1, 0]])
+    before = Particles.at_rest(pts, tri)
+    velocity = pts @ np.array([[0.2, -0.1], [0.4, 0.3]]) + [1.0, 2.0]  # linear: P1 interpolation is exact
+    after = before.updated(v=velocity, pressure=pts[:, 0] + 3.0 * pts[:, 1])
+    areas = _areas(pts, tri)
+    state = np.arange(6, dtype=float)[None, :] + 10.0
+    mesh = StepMesh(pts, pts, tri, areas, areas, state, np.arange(3), CloudScale.of(pts), tool=tool)
+    return after, mesh
+
+
+def test_tool_vertex_inside_an_element_gets_a_particle_on_the_outline():
+    after, mesh = _wedge_step()
+    assert mesh.tool.intruded_elements(after.x, mesh.triangles).tolist() == [True]
+    assert GaussPointInsertion(mu=1.03).refine(after, mesh) is after  # not grown, at_tool off: nothing
+    new = GaussPointInsertion(mu=1.03, at_tool=True).refine(after, mesh)
+    assert len(new) == 4
+    # the Gauss point (0, 1/30) projects on the face y = x at (1/60, 1/60); the particle sits 0.01 h
+    # outside it along the face normal (1, -1)/sqrt(2), with h = sqrt(2 * 0.4) from the element's area
+    h = np.sqrt(0.8)
+    expected = np.array([1.0, 1.0]) / 60.0 + 0.01 * h * np.array([1.0, -1.0]) / np.sqrt(2.0)
+    np.testing.assert_allclose(new.x[3], expected, atol=1e-14)
+    assert not mesh.tool.contains(new.x[3:])[0]
+    np.testing.assert_allclose(new.state[3], mesh.element_state[0])
+    np.testing.assert_allclose(new.v[3], expected @ np.array([[0.2, -0.1], [0.4, 0.3]]) + [1.0, 2.0], atol=1e-14)
+    np.testing.assert_allclose(new.pressure[3], expected[0] + 3.0 * expected[1], atol=1e-14)
+    np.testing.assert_allclose(new.reference_area[3], 0.4)
+    # the nearest node is 0.57 h away: a clearance above that blocks the insertion
+    assert GaussPointInsertion(mu=1.03, at_tool=True, tool_min_distance=0.6).refine(after, mesh) is after
+
+
+def test_tool_insertion_needs_a_tool_vertex_inside():
+    after, mesh = _wedge_step()
+    lowered = after.updated(x=after.x + [0.0, 0.6])  # the tip is now below the triangle
+    view = StepMesh(lowered.x, lowered.x, mesh.triangles, mesh.areas_start, mesh.areas_end, mesh.element_state,
+                    mesh.boundary_nodes, mesh.scale, tool=mesh.tool)
+    assert mesh.tool.intruded_elements(lowered.x, mesh.triangles).tolist() == [False]
+    assert GaussPointInsertion(mu=1.03, at_tool=True).refine(lowered, view) is lowered
+    no_tool = StepMesh(*[getattr(mesh, f) for f in ("points_start", "points_end", "triangles", "areas_start",
+                                                     "areas_end", "element_state", "boundary_nodes", "scale")])
+    assert GaussPointInsertion(mu=1.03, at_tool=True).refine(after, no_tool) is after
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        {"mu": 1.0},
+        {"min_distance": -0.1},
+        {"max_particles": 0},
+        {"mu": float("nan")},
+        {"at_tool": "yes"},
+        {"tool_min_distance": 2.0},
+    ],
+)
 def test_options_are_validated(bad):
     with pytest.raises(ValueError):
         GaussPointInsertion(**bad)

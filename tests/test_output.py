@@ -77,3 +77,32 @@ def test_interrupted_run_keeps_results_and_says_so(tmp_path):
     assert summary["converged"] is False and summary["message"] == "interrupted"
     assert summary["steps_completed"] == 2
     assert len(History.read_csv(tmp_path / "o" / "history.csv")) == 2
+
+
+def test_history_file_is_appended_and_equals_the_table(tmp_path):
+    from pfemkit.io.history import History, HistoryWriter
+
+    history = History()
+    path = tmp_path / "history.csv"
+    writer = HistoryWriter(str(path), history)
+    for step in range(1, 6):
+        history.append({"step": step, "volume": 1.0 / 3.0 * step, "n_inserted": 2 * step})
+        writer.flush()
+        assert path.read_text() == history.to_csv()  # after every step, whole and in order
+    writer.flush()  # nothing new: unchanged
+    assert path.read_text() == history.to_csv()
+    assert History.read_csv(str(path))["volume"].tolist() == [1.0 / 3.0 * s for s in range(1, 6)]
+
+
+def test_progress_eta_counts_only_the_steps_of_this_process(monkeypatch):
+    import io
+
+    from pfemkit import cli
+
+    clock = iter([0.0, 10.0, 20.0])
+    monkeypatch.setattr(cli.time, "perf_counter", lambda: next(clock))
+    out = io.StringIO()
+    bar = cli.ProgressBar(stream=out)
+    bar(81, 100, 0.81, {"newton_iterations": 5})  # resumed after step 80: one step in 10 s
+    bar(90, 100, 0.90, {"newton_iterations": 5})  # ten steps in 20 s, ten to go
+    assert out.getvalue().strip().endswith("elapsed 20.0s eta 20.0s")

@@ -93,3 +93,14 @@ def test_work_precision_study_on_a_local_cluster(tmp_path):
     again, _ = study(base, "domain.spacing", spacings, ["pfem", "apfem"], out, workers=2)
     assert all(r["reused"] for r in again if r["converged"])
     assert sample_points(np.array([[1.0, 0.5], [2.0, 0.5], [2.0, 1.0]])).shape == (6, 2)
+
+
+@pytest.mark.parametrize("alpha", [1, 2])
+def test_at_tool_examples_differ_from_the_paper_scenes_only_in_the_refiner(alpha):
+    base = pfemkit.load_scene(os.path.join(EXAMPLES, f"cutting_apfem_alpha{alpha}.toml")).source
+    extended = pfemkit.load_scene(os.path.join(EXAMPLES, f"cutting_apfem_at_tool_alpha{alpha}.toml")).source
+    assert "at_tool" not in base["strategies"]["refine"] and extended["strategies"]["refine"]["at_tool"] is True
+    for source in (base, extended):
+        source.pop("name")
+        source["strategies"].pop("refine")
+    assert base == extended

@@ -34,12 +34,11 @@ class History:
 
     def to_csv(self):
         """The table as CSV text (floats written with full precision)."""
-        buf = io.StringIO()
-        writer = csv.writer(buf, lineterminator="\n")
-        writer.writerow(self.columns)
-        for r in self.rows:
-            writer.writerow([repr(float(v)) if isinstance(v, (float, np.floating)) else v for v in r])
-        return buf.getvalue()
+        return _csv([self.columns]) + self.csv_rows()
+
+    def csv_rows(self, start=0):
+        """CSV text of the rows from index ``start`` on, without the header."""
+        return _csv([repr(float(v)) if isinstance(v, (float, np.floating)) else v for v in r] for r in self.rows[start:])
 
     @classmethod
     def read_csv(cls, path):
@@ -53,20 +52,39 @@ class History:
 
 
 class HistoryWriter:
-    """Context manager keeping ``path`` equal to the history after every step."""
+    """Context manager keeping ``path`` equal to the history after every step.
+
+    The first flush writes the whole table atomically; later ones append the
+    rows added since, so a run of many steps writes each row once. A process
+    killed during an append can leave a partial last line: the checkpoint
+    holds the history itself, and a resumed run rewrites the file from it.
+    """
 
     def __init__(self, path, history):
         self.path = path
         self.history = history
+        self._written = None  # rows in the file, once this writer has written it
 
     def __enter__(self):
         return self
 
     def flush(self):
-        """Rewrite the file atomically with all rows so far."""
-        write_text(self.path, self.history.to_csv())
+        """Bring the file up to date with the history."""
+        rows = len(self.history.rows)
+        if self._written is None or rows < self._written:
+            write_text(self.path, self.history.to_csv())
+        elif rows > self._written:
+            with open(self.path, "a", encoding="utf-8", newline="") as fh:
+                fh.write(self.history.csv_rows(self._written))
+        self._written = rows
 
     def __exit__(self, *exc):
         if self.history.columns:
             self.flush()
         return False
+
+
+def _csv(rows):
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerows(rows)
+    return buf.getvalue()

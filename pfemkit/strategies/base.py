@@ -70,7 +70,9 @@ class StepMesh:
     ``areas_start`` / ``areas_end`` its element areas before and after the
     solve; ``element_state`` (M, 6) the Gauss-point (centroid) material
     state at the end of the step, in :class:`~pfemkit.materials.state.MaterialState`
-    column order; ``boundary_nodes`` the mesh's boundary particles.
+    column order; ``boundary_nodes`` the mesh's boundary particles;
+    ``tool`` the scene's rigid tool (:class:`~pfemkit.tool.RigidTool`), or
+    ``None`` without one.
     """
 
     points_start: np.ndarray
@@ -81,6 +83,7 @@ class StepMesh:
     element_state: np.ndarray
     boundary_nodes: np.ndarray
     scale: CloudScale
+    tool: object = None
 
 
 class BoundaryDetector(ABC):

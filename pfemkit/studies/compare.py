@@ -87,7 +87,7 @@ def metrics(run):
         "scene": run.name,
         "variant": variant,
         "alpha_shape": boundary,
-        "particles_initial": int(h["n_particles"][0]),
+        "particles_initial": int(h["n_particles"][0] - h["n_inserted"][0]),  # before the first step's insertions
         "particles_final": int(h["n_particles"][-1]),
         "elements_initial": int(h["n_elements"][0]),
         "elements_final": int(h["n_elements"][-1]),

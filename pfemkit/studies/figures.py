@@ -56,11 +56,13 @@ def _view(plotter, outline):
 
 
 def render_frames(items, path, *, title_size=10):
-    """Side-by-side pictures of ``[(title, frame, tool outline)]`` coloured by σxx."""
+    """Side-by-side pictures of ``[(title, frame, tool outline)]`` coloured by σxx, at most three in a row."""
     pv = _pyvista()
-    plotter = pv.Plotter(off_screen=True, shape=(1, len(items)), window_size=(520 * len(items), 440), border=False)
+    columns = min(len(items), 3)
+    rows = -(-len(items) // columns)
+    plotter = pv.Plotter(off_screen=True, shape=(rows, columns), window_size=(520 * columns, 440 * rows), border=False)
     for k, (title, frame, outline) in enumerate(items):
-        plotter.subplot(0, k)
+        plotter.subplot(k // columns, k % columns)
         plotter.add_mesh(
             _mesh_actor(pv, frame),
             scalars="sigma_xx",

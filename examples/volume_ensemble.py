@@ -1,0 +1,79 @@
+"""How robust is A-PFEM's volume drift? The same runs on slightly different solver paths.
+
+The remeshing turns differences at the level of the Newton tolerance into
+different meshes within a few steps, so one run's drift is one sample. This
+script runs each A-PFEM example with and without the refiner's ``at_tool``
+insertion (docs/pfem.md), each with the tool where the scene puts it and
+shifted by 1e-7 mm to either side (the same physics, different paths: a
+different Newton tolerance does not change the path, the converged
+iterates are the same), and prints the final volume drift, the most
+spurious holes in any step, the steps with a hole and the inserted
+particles::
+
+    python examples/volume_ensemble.py [--workers 2]
+
+It takes about 11 minutes on two cores. docs/comparison.md has the table.
+"""
+
+import argparse
+import os
+from concurrent.futures import ProcessPoolExecutor
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SCENES = ("cutting_apfem_alpha1.toml", "cutting_apfem_alpha2.toml")
+SHIFTS = (0.0, 1e-7, -1e-7)  # of the tool, in mm
+
+
+def run_case(case):
+    """``(scene file, at_tool, tool shift) -> dict`` of the run's figures."""
+    import numpy as np
+
+    from pfemkit.driver import Simulation
+    from pfemkit.scene import load_scene
+    from pfemkit.studies.defects import spurious_holes
+
+    name, at_tool, shift = case
+    path = os.path.join(HERE, name)
+    edge_x = load_scene(path).source["tool"]["edge_x"]
+    scene = load_scene(path, [f"strategies.refine.at_tool={'true' if at_tool else 'false'}", f"tool.edge_x={edge_x + shift!r}"])
+    sim = Simulation(scene)
+    particles, h, dt = sim.particles, sim.scale.spacing, scene.time.dt
+    volumes, holes, inserted = [], [], 0
+    for step in range(1, scene.time.steps + 1):
+        t0, t1 = (step - 1) * dt, step * dt
+        mesh = sim.build_mesh(particles)
+        outcome, _ = sim.advance(particles, mesh.triangles, t0, t1)
+        moved = outcome.particles.updated(v=(outcome.particles.x - particles.x) / (t1 - t0))
+        holes.append(spurious_holes(moved.x, mesh.triangles, min_area=0.05 * h**2).count)
+        volumes.append(float(np.sum(outcome.areas)))
+        particles, n_inserted, _, _ = sim.refine(particles, moved, mesh, outcome)
+        inserted += n_inserted
+    return {
+        "scene": scene.name,
+        "at_tool": at_tool,
+        "shift": shift,
+        "drift_percent": 100.0 * (volumes[-1] / volumes[0] - 1.0),
+        "holes_max": max(holes),
+        "steps_with_hole": sum(1 for c in holes if c),
+        "inserted": inserted,
+    }
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--workers", type=int, default=2)
+    args = parser.parse_args(argv)
+    cases = [(s, a, d) for s in SCENES for a in (False, True) for d in SHIFTS]
+    with ProcessPoolExecutor(args.workers) as pool:
+        rows = list(pool.map(run_case, cases))
+    print("| scene | at_tool | tool shift (mm) | volume drift | most holes in a step | steps with a hole | inserted |")
+    print("|---|---|---|---|---|---|---|")
+    for r in rows:
+        print(
+            f"| {r['scene']} | {'yes' if r['at_tool'] else 'no'} | {r['shift']:+g} | {r['drift_percent']:+.2f} % "
+            f"| {r['holes_max']} | {r['steps_with_hole']} | {r['inserted']} |"
+        )
+
+
+if __name__ == "__main__":
+    main()
