@@ -26,36 +26,21 @@ SHIFTS = (0.0, 1e-7, -1e-7)  # of the tool, in mm
 
 def run_case(case):
     """``(scene file, at_tool, tool shift) -> dict`` of the run's figures."""
-    import numpy as np
-
-    from pfemkit.driver import Simulation
-    from pfemkit.scene import load_scene
-    from pfemkit.studies.defects import spurious_holes
+    from pfemkit import load_scene, simulate
 
     name, at_tool, shift = case
     path = os.path.join(HERE, name)
     edge_x = load_scene(path).source["tool"]["edge_x"]
     scene = load_scene(path, [f"strategies.refine.at_tool={'true' if at_tool else 'false'}", f"tool.edge_x={edge_x + shift!r}"])
-    sim = Simulation(scene)
-    particles, h, dt = sim.particles, sim.scale.spacing, scene.time.dt
-    volumes, holes, inserted = [], [], 0
-    for step in range(1, scene.time.steps + 1):
-        t0, t1 = (step - 1) * dt, step * dt
-        mesh = sim.build_mesh(particles)
-        outcome, _ = sim.advance(particles, mesh.triangles, t0, t1)
-        moved = outcome.particles.updated(v=(outcome.particles.x - particles.x) / (t1 - t0))
-        holes.append(spurious_holes(moved.x, mesh.triangles, min_area=0.05 * h**2).count)
-        volumes.append(float(np.sum(outcome.areas)))
-        particles, n_inserted, _, _ = sim.refine(particles, moved, mesh, outcome)
-        inserted += n_inserted
+    h = simulate(scene).history
     return {
         "scene": scene.name,
         "at_tool": at_tool,
         "shift": shift,
-        "drift_percent": 100.0 * (volumes[-1] / volumes[0] - 1.0),
-        "holes_max": max(holes),
-        "steps_with_hole": sum(1 for c in holes if c),
-        "inserted": inserted,
+        "drift_percent": 100.0 * (h["volume"][-1] / h["volume"][0] - 1.0),
+        "holes_max": int(h["spurious_holes"].max()),
+        "steps_with_hole": int((h["spurious_holes"] > 0).sum()),
+        "inserted": int(h["n_inserted"].sum()),
     }
 
 

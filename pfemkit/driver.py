@@ -36,7 +36,7 @@ from .io.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
 from .io.records import history_row, prepare_output, resume_hash, write_summary
 from .io.series import OutputSeries
 from .materials.state import MaterialState
-from .mesh_quality import min_angle
+from .mesh_quality import HOLE_MIN_AREA, min_angle, spurious_holes
 from .particles import Particles
 from .scene import load_scene
 from . import stepping
@@ -461,6 +461,8 @@ def simulate(scene, out=None, *, overwrite=False, resume=False, progress=None):
             moved = outcome.particles.updated(v=velocity)
             refined, n_inserted, n_relocated, t_refine = sim.refine(particles, moved, mesh, outcome)
             quality = min_angle(particles.x, mesh.triangles)
+            # holes at the end of the step, in the mesh the VTK output shows
+            holes = spurious_holes(moved.x, mesh.triangles, min_area=HOLE_MIN_AREA * sim.scale.spacing**2).count
             bad = _non_finite(refined, outcome)
             if bad:
                 converged, message = False, f"step {step} (t = {t1:.6g}) produced non-finite {bad}; it was not written"
@@ -472,7 +474,8 @@ def simulate(scene, out=None, *, overwrite=False, resume=False, progress=None):
                 series.write(step, t1, particles, triangles, outcome, n_inserted)
             times = {**mesh.times, **outcome.times, "refine": t_refine, "output": clock.perf_counter() - output_start}
             row = history_row(
-                scene, step, t1, t1 - t0, particles, mesh, outcome, cutbacks, quality, n_inserted, n_relocated, times
+                scene, step, t1, t1 - t0, particles, mesh, outcome, cutbacks, quality, n_inserted, n_relocated, times,
+                holes=holes,
             )
             now = clock.perf_counter()
             row["step_wall_time"], row["wall_time"] = now - step_start, earlier_wall + now - start

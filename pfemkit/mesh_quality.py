@@ -1,6 +1,11 @@
-"""Element quality measures of a triangle mesh."""
+"""Element quality and topology measures of a triangle mesh."""
+
+from dataclasses import dataclass
 
 import numpy as np
+
+HOLE_MIN_AREA = 0.05
+"""A hole loop counts as a spurious hole above this area, in units of the cloud spacing squared."""
 
 
 def triangle_areas(points, triangles):
@@ -27,3 +32,70 @@ def min_angle(points, triangles):
     if len(triangles) == 0:
         return float("nan")
     return float(interior_angles(points, triangles).min())
+
+
+def barycentric(corners, points):
+    """P1 (barycentric) coordinates ``(m, 3)`` of ``points (m, 2)`` in triangles ``corners (m, 3, 2)``.
+
+    ``nan`` for a degenerate (zero-area) triangle; outside a triangle some are negative.
+    """
+    e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
+    d = points - corners[:, 0]
+    det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        l1 = np.where(det != 0, (d[:, 0] * e2[:, 1] - d[:, 1] * e2[:, 0]) / det, np.nan)
+        l2 = np.where(det != 0, (e1[:, 0] * d[:, 1] - e1[:, 1] * d[:, 0]) / det, np.nan)
+    return np.column_stack([1.0 - l1 - l2, l1, l2])
+
+
+def boundary_loops(triangles):
+    """Closed boundary loops as arrays of particle indices (the first not repeated)."""
+    from .fem.loads import boundary_edges
+
+    edges = boundary_edges(triangles)
+    outgoing = {}
+    for k, (a, _) in enumerate(edges.tolist()):
+        outgoing.setdefault(a, []).append(k)
+    used = np.zeros(len(edges), dtype=bool)
+    loops = []
+    for start in range(len(edges)):
+        if used[start]:
+            continue
+        loop, k = [], start
+        while not used[k]:
+            used[k] = True
+            a, b = edges[k]
+            loop.append(a)
+            nxt = [j for j in outgoing.get(b, []) if not used[j]]
+            if not nxt:
+                break
+            k = nxt[0]  # at a vertex shared by two loops either continuation closes a loop
+        loops.append(np.asarray(loop, dtype=np.int64))
+    return loops
+
+
+def loop_area(points, loop):
+    """Signed area of a loop (positive counter-clockwise)."""
+    p = points[loop]
+    q = np.roll(p, -1, axis=0)
+    return 0.5 * float(np.sum(p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]))
+
+
+@dataclass(frozen=True)
+class Holes:
+    """Spurious holes of a mesh: their count and areas."""
+
+    count: int
+    areas: tuple
+
+    @property
+    def total_area(self):
+        """Summed hole area."""
+        return float(sum(self.areas))
+
+
+def spurious_holes(points, triangles, *, min_area=0.0):
+    """Hole loops (clockwise) of the mesh with an area above ``min_area``."""
+    areas = [-loop_area(points, lp) for lp in boundary_loops(triangles)]
+    holes = tuple(a for a in areas if a > min_area)
+    return Holes(len(holes), holes)

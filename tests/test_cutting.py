@@ -51,6 +51,7 @@ def test_history_has_the_pfem_columns(short_run):
         "time_solve",
         "time_transfer",
         "time_refine",
+        "spurious_holes",
     ):
         assert col in h.columns
     assert np.all(h["n_particles"] == 560)  # plain PFEM: particles neither added nor lost
@@ -58,6 +59,22 @@ def test_history_has_the_pfem_columns(short_run):
     assert np.all(h["time_detect"] > 0) and np.all(h["time_solve"] > 0)
     # the particle cloud covers the volume: 4.95 up to elastic compression and boundary changes
     assert np.all(np.abs(h["volume"] - 4.95) < 0.01 * 4.95)
+
+
+def test_history_counts_the_holes_of_the_written_mesh(short_run):
+    import meshio
+
+    from pfemkit.mesh_quality import HOLE_MIN_AREA
+    from pfemkit.strategies import CloudScale
+    from pfemkit.studies.defects import spurious_holes
+
+    result, out = short_run
+    h = result.history
+    spacing = CloudScale.of(result.scene.domain.points).spacing
+    for step in (10, 20):  # the output steps of SHORT
+        mesh = meshio.read(os.path.join(out, f"{result.scene.name}_{step:06d}.vtu"))
+        holes = spurious_holes(mesh.points[:, :2], mesh.cells_dict["triangle"], min_area=HOLE_MIN_AREA * spacing**2)
+        assert h["spurious_holes"][step - 1] == holes.count
     summary = json.loads((out / "summary.json").read_text())
     assert summary["strategies"]["boundary"] == "alpha-2 (pfemkit)"
     assert summary["strategies"]["contact"] == "node-to-surface (pfemkit)"

@@ -26,8 +26,11 @@ def prepare_output(out, overwrite):
     return out
 
 
-def history_row(scene, step, t, dt, particles, mesh, outcome, cutbacks, quality, n_inserted, n_relocated, times):
-    """One ``history.csv`` row (the wall-time columns are filled in by the caller)."""
+def history_row(scene, step, t, dt, particles, mesh, outcome, cutbacks, quality, n_inserted, n_relocated, times, holes=0):
+    """One ``history.csv`` row (the wall-time columns are filled in by the caller).
+
+    ``quality`` is the mesh's smallest angle, ``holes`` its spurious holes.
+    """
     # free: particles of the step's cloud (before refinement) that no element of its mesh uses
     n_free = len(particles) - n_inserted - len(np.unique(mesh.triangles))
     row = {
@@ -48,6 +51,7 @@ def history_row(scene, step, t, dt, particles, mesh, outcome, cutbacks, quality,
         "n_inserted": n_inserted,
         "n_relocated": n_relocated,
         "min_angle": quality,
+        "spurious_holes": int(holes),
         "tool_force_x": float(outcome.tool_force[0]),
         "tool_force_y": float(outcome.tool_force[1]),
         "contact_particles": outcome.contact_particles,

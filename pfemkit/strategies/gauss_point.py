@@ -50,6 +50,7 @@ Safeguards (each a constructor option):
 
 import numpy as np
 
+from ..mesh_quality import barycentric
 from .base import Refiner
 from .options import finite_number, positive_integer
 
@@ -102,7 +103,7 @@ class GaussPointInsertion(Refiner):
         near = mesh.tool.closest(corners.mean(axis=1))
         spacing = np.sqrt(2.0 * particles.reference_area[mesh.triangles[elements]].mean(axis=1))
         positions = near.point + 0.01 * spacing[:, None] * near.normal
-        return elements, positions, _barycentric(corners, positions)
+        return elements, positions, _clipped_weights(corners, positions)
 
     def refine(self, particles, mesh):
         """The cloud with the grown elements' Gauss points (and the tool points) appended."""
@@ -148,18 +149,9 @@ class GaussPointInsertion(Refiner):
         )
 
 
-def _barycentric(corners, points):
-    """P1 weights ``(m, 3)`` of ``points (m, 2)`` in triangles ``corners (m, 3, 2)``, clipped to the triangle.
-
-    A degenerate triangle (zero area) gets equal weights.
-    """
-    e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
-    d = points - corners[:, 0]
-    det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        l1 = (d[:, 0] * e2[:, 1] - d[:, 1] * e2[:, 0]) / det
-        l2 = (e1[:, 0] * d[:, 1] - e1[:, 1] * d[:, 0]) / det
-    w = np.clip(np.column_stack([1.0 - l1 - l2, l1, l2]), 0.0, None)
+def _clipped_weights(corners, points):
+    """P1 weights of ``points`` in ``corners``, clipped to the triangle; equal weights if it is degenerate."""
+    w = np.clip(barycentric(corners, points), 0.0, None)
     total = w.sum(axis=1, keepdims=True)
     ok = np.isfinite(total[:, 0]) & (total[:, 0] > 0)
     return np.where(ok[:, None], w / np.where(ok[:, None], total, 1.0), 1.0 / 3.0)

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..mesh_quality import HOLE_MIN_AREA
 from .defects import poor_element_share, roughness, spurious_holes
 from .runs import RunRecord
 
@@ -79,8 +80,8 @@ def metrics(run):
     window = steady_window(h)
     steady = (h["time"] >= window.start) & (h["time"] <= window.end)
     variant, boundary = variant_of(run.source)
-    holes = spurious_holes(last.points, last.triangles, min_area=0.05 * spacing**2)
-    max_holes = max(spurious_holes(run.frame(i).points, run.frame(i).triangles, min_area=0.05 * spacing**2).count
+    holes = spurious_holes(last.points, last.triangles, min_area=HOLE_MIN_AREA * spacing**2)
+    max_holes = max(spurious_holes(run.frame(i).points, run.frame(i).triangles, min_area=HOLE_MIN_AREA * spacing**2).count
                     for i in range(len(run.frames())))  # fmt: skip
     volume0 = float(h["volume"][0])
     return {

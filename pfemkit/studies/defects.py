@@ -21,63 +21,11 @@ All functions take current positions ``points (N, 2)`` and counter-clockwise
   below a threshold (20° by default).
 """
 
-from dataclasses import dataclass
-
 import numpy as np
 
-from ..fem.loads import boundary_edges
-from ..mesh_quality import interior_angles
+from ..mesh_quality import Holes, boundary_loops, interior_angles, loop_area, spurious_holes
 
-
-def boundary_loops(triangles):
-    """Closed boundary loops as arrays of particle indices (the first not repeated)."""
-    edges = boundary_edges(triangles)
-    outgoing = {}
-    for k, (a, _) in enumerate(edges.tolist()):
-        outgoing.setdefault(a, []).append(k)
-    used = np.zeros(len(edges), dtype=bool)
-    loops = []
-    for start in range(len(edges)):
-        if used[start]:
-            continue
-        loop, k = [], start
-        while not used[k]:
-            used[k] = True
-            a, b = edges[k]
-            loop.append(a)
-            nxt = [j for j in outgoing.get(b, []) if not used[j]]
-            if not nxt:
-                break
-            k = nxt[0]  # at a vertex shared by two loops either continuation closes a loop
-        loops.append(np.asarray(loop, dtype=np.int64))
-    return loops
-
-
-def loop_area(points, loop):
-    """Signed area of a loop (positive counter-clockwise)."""
-    p = points[loop]
-    q = np.roll(p, -1, axis=0)
-    return 0.5 * float(np.sum(p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]))
-
-
-@dataclass(frozen=True)
-class Holes:
-    """Spurious holes of a mesh: their count and areas."""
-
-    count: int
-    areas: tuple
-
-    @property
-    def total_area(self):
-        """Summed hole area."""
-        return float(sum(self.areas))
-
-
-def spurious_holes(points, triangles, *, min_area=0.0):
-    """Hole loops (clockwise) of the mesh with an area above ``min_area``."""
-    areas = [-loop_area(points, lp) for lp in boundary_loops(triangles)]
-    holes = tuple(a for a in areas if a > min_area)
-    return Holes(len(holes), holes)
+__all__ = ["Holes", "boundary_loops", "loop_area", "poor_element_share", "roughness", "spurious_holes"]
 
 
 def roughness(points, triangles, *, exclude=None):

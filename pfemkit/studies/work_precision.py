@@ -22,6 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..mesh_quality import barycentric
+
 log = logging.getLogger(__name__)
 
 VARIANTS = {"pfem": "none", "apfem": "gauss-point"}
@@ -75,18 +77,14 @@ def sample_points(tool_vertices):
 
 def interpolate(points, triangles, values, queries):
     """P1 interpolation of nodal ``values`` at ``queries``; ``nan`` outside the mesh."""
-    p = points[triangles]
+    corners = points[triangles]
     out = np.full(len(queries), np.nan)
-    a, b, c = p[:, 0], p[:, 1], p[:, 2]
-    det = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])
     for k, q in enumerate(queries):
-        l1 = ((q[0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (q[1] - a[:, 1])) / det
-        l2 = ((b[:, 0] - a[:, 0]) * (q[1] - a[:, 1]) - (q[0] - a[:, 0]) * (b[:, 1] - a[:, 1])) / det
-        inside = np.flatnonzero((l1 >= -1e-12) & (l2 >= -1e-12) & (l1 + l2 <= 1 + 1e-12))
+        w = barycentric(corners, np.broadcast_to(q, (len(corners), 2)))
+        inside = np.flatnonzero((w[:, 1] >= -1e-12) & (w[:, 2] >= -1e-12) & (w[:, 1] + w[:, 2] <= 1 + 1e-12))
         if len(inside):
             e = inside[0]
-            w = np.array([1 - l1[e] - l2[e], l1[e], l2[e]])
-            out[k] = float(w @ values[triangles[e]])
+            out[k] = float(w[e] @ values[triangles[e]])
     return out
 
 
