@@ -10,9 +10,11 @@ iterates are the same), and prints the final volume drift, the most
 spurious holes in any step, the steps with a hole and the inserted
 particles::
 
-    python examples/volume_ensemble.py [--workers 2]
+    python examples/volume_ensemble.py [--workers 2] [--fill-cavities 5.3]
 
-It takes about 11 minutes on two cores. docs/comparison.md has the table.
+``--fill-cavities C`` runs every case with the alpha shape's cavity filling
+(``strategies.boundary.fill_cavities``, docs/pfem.md; default 0, off).
+It takes about 11 minutes on two cores. docs/comparison.md has the tables.
 """
 
 import argparse
@@ -25,13 +27,16 @@ SHIFTS = (0.0, 1e-7, -1e-7)  # of the tool, in mm
 
 
 def run_case(case):
-    """``(scene file, at_tool, tool shift) -> dict`` of the run's figures."""
+    """``(scene file, at_tool, tool shift, fill_cavities) -> dict`` of the run's figures."""
     from pfemkit import load_scene, simulate
 
-    name, at_tool, shift = case
+    name, at_tool, shift, fill = case
     path = os.path.join(HERE, name)
     edge_x = load_scene(path).source["tool"]["edge_x"]
-    scene = load_scene(path, [f"strategies.refine.at_tool={'true' if at_tool else 'false'}", f"tool.edge_x={edge_x + shift!r}"])
+    overrides = [f"strategies.refine.at_tool={'true' if at_tool else 'false'}", f"tool.edge_x={edge_x + shift!r}"]
+    if fill > 0.0:
+        overrides.append(f"strategies.boundary.fill_cavities={fill!r}")
+    scene = load_scene(path, overrides)
     h = simulate(scene).history
     return {
         "scene": scene.name,
@@ -47,8 +52,9 @@ def run_case(case):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--fill-cavities", type=float, default=0.0, metavar="C")
     args = parser.parse_args(argv)
-    cases = [(s, a, d) for s in SCENES for a in (False, True) for d in SHIFTS]
+    cases = [(s, a, d, args.fill_cavities) for s in SCENES for a in (False, True) for d in SHIFTS]
     with ProcessPoolExecutor(args.workers) as pool:
         rows = list(pool.map(run_case, cases))
     print("| scene | at_tool | tool shift (mm) | volume drift | most holes in a step | steps with a hole | inserted |")

@@ -69,6 +69,14 @@ def test_compare_writes_the_table_and_figures(tmp_path):
     mtime = (tmp_path / "cutting-pfem-alpha1" / "history.csv").stat().st_mtime
     compare(scenes, str(tmp_path))
     assert (tmp_path / "cutting-pfem-alpha1" / "history.csv").stat().st_mtime == mtime
+    # a run written before history had the hole column is not reused: the table's holes come from it
+    legacy = tmp_path / "cutting-apfem-alpha1" / "history.csv"
+    header, rest = legacy.read_text().split("\n", 1)
+    legacy.write_text(header.replace(",spurious_holes", ",old_column") + "\n" + rest)
+    rows_again, _ = compare(scenes, str(tmp_path))
+    assert "spurious_holes" in legacy.read_text().split("\n", 1)[0].split(",")
+    assert (tmp_path / "cutting-pfem-alpha1" / "history.csv").stat().st_mtime == mtime
+    assert rows_again[1]["spurious_holes_max"] == rows[1]["spurious_holes_max"]  # deterministic rerun
 
 
 @pytest.mark.slow
@@ -95,11 +103,35 @@ def test_work_precision_study_on_a_local_cluster(tmp_path):
     assert sample_points(np.array([[1.0, 0.5], [2.0, 0.5], [2.0, 1.0]])).shape == (6, 2)
 
 
+def test_variants_with_an_extension_are_told_apart():
+    from pfemkit.studies.compare import variant_of
+
+    paper = {"strategies": {"boundary": {"kind": "alpha-2", "alpha": 1.3}, "refine": {"kind": "gauss-point"}}}
+    assert variant_of(paper) == ("A-PFEM", "alpha-2")
+    assert variant_of({"strategies": {"boundary": "alpha-1"}}) == ("PFEM", "alpha-1")
+    at_tool = {"strategies": {"boundary": "alpha-2", "refine": {"kind": "gauss-point", "at_tool": True}}}
+    assert variant_of(at_tool) == ("A-PFEM, extended", "alpha-2")
+    filled = {"strategies": {"boundary": {"kind": "alpha-1", "fill_cavities": 5.3}}}
+    assert variant_of(filled) == ("PFEM, extended", "alpha-1")
+    off = {"strategies": {"boundary": {"kind": "alpha-1", "fill_cavities": 0.0}, "refine": {"kind": "gauss-point", "at_tool": False}}}
+    assert variant_of(off) == ("A-PFEM", "alpha-1")
+    assert variant_of({"strategies": {}}) == ("FEM", "-")
+    # the claims compare the paper's variants only
+    rows = [
+        {"variant": "PFEM", "alpha_shape": "alpha-2", "spurious_holes_max": 2, "poor_share_below_20deg": 0.1},
+        {"variant": "A-PFEM", "alpha_shape": "alpha-2", "spurious_holes_max": 0, "poor_share_below_20deg": 0.0},
+        {"variant": "A-PFEM, extended", "alpha_shape": "alpha-2", "spurious_holes_max": 3, "poor_share_below_20deg": 0.5},
+    ]
+    assert [ok for _, ok, _ in claims(rows)] == [True, True]
+
+
 @pytest.mark.parametrize("alpha", [1, 2])
-def test_at_tool_examples_differ_from_the_paper_scenes_only_in_the_refiner(alpha):
+def test_extended_examples_differ_from_the_paper_scenes_only_in_the_two_extensions(alpha):
     base = pfemkit.load_scene(os.path.join(EXAMPLES, f"cutting_apfem_alpha{alpha}.toml")).source
-    extended = pfemkit.load_scene(os.path.join(EXAMPLES, f"cutting_apfem_at_tool_alpha{alpha}.toml")).source
+    extended = pfemkit.load_scene(os.path.join(EXAMPLES, f"cutting_apfem_extended_alpha{alpha}.toml")).source
     assert "at_tool" not in base["strategies"]["refine"] and extended["strategies"]["refine"]["at_tool"] is True
+    assert "fill_cavities" not in base["strategies"]["boundary"]
+    assert extended["strategies"]["boundary"].pop("fill_cavities") == 5.3
     for source in (base, extended):
         source.pop("name")
         source["strategies"].pop("refine")

@@ -12,6 +12,7 @@ otherwise drive it to zero.
 """
 
 from .base import BoundaryDetector, Shape
+from .cavities import enclosed_cavities
 from .delaunay import circumradii, delaunay
 from .options import finite_number
 
@@ -20,13 +21,17 @@ class AlphaShape1(BoundaryDetector):
     """Keep the Delaunay triangles with circumradius ``<= alpha * h_min`` (registered as ``alpha-1``).
 
     ``alpha``: the paper's 1.1 to 1.5 for uniform clouds; default 1.3.
+    ``fill_cavities``: as for ``alpha-2`` (default 0, the paper's detection).
     """
 
-    def __init__(self, *, alpha=1.3):
+    def __init__(self, *, alpha=1.3, fill_cavities=0.0):
         self.alpha = finite_number("alpha", alpha, gt=0.0)
+        self.fill_cavities = finite_number("fill_cavities", fill_cavities, ge=0.0)
 
     def detect(self, points, scale):
         """Shape of ``points`` with the first step's ``scale.h_min``."""
         tris = delaunay(points)
         keep = circumradii(points, tris) <= self.alpha * scale.h_min
+        if self.fill_cavities > 0.0:
+            keep |= enclosed_cavities(points, tris, keep, max_area=self.fill_cavities * scale.spacing**2)
         return Shape(tris[keep])

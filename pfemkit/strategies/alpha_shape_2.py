@@ -12,6 +12,7 @@ ones later dropped included, enter ``h_n``, as in the paper.
 import numpy as np
 
 from .base import BoundaryDetector, Shape
+from .cavities import enclosed_cavities
 from .delaunay import circumradii, delaunay, shortest_edges
 from .options import finite_number
 
@@ -34,13 +35,21 @@ class AlphaShape2(BoundaryDetector):
     ``alpha`` default 1.3: a right isosceles element of a square grid has
     ``alpha_e = 0.71``, an equilateral one 0.58; slivers on a concave
     boundary or across a gap have several.
+
+    ``fill_cavities`` (default 0, the paper's detection): keep the dropped
+    elements of every cavity that kept elements enclose on all sides, when
+    its area is at most ``fill_cavities`` times the squared cloud spacing
+    (:mod:`pfemkit.strategies.cavities`). An extension, not in the paper.
     """
 
-    def __init__(self, *, alpha=1.3):
+    def __init__(self, *, alpha=1.3, fill_cavities=0.0):
         self.alpha = finite_number("alpha", alpha, gt=0.0)
+        self.fill_cavities = finite_number("fill_cavities", fill_cavities, ge=0.0)
 
     def detect(self, points, scale):
-        """Shape of ``points``; ``scale`` is not used (the index is local)."""
+        """Shape of ``points``; ``scale.spacing`` only sizes the cavities filled (the index is local)."""
         tris = delaunay(points)
         keep = distortion_indices(points, tris) <= self.alpha
+        if self.fill_cavities > 0.0:
+            keep |= enclosed_cavities(points, tris, keep, max_area=self.fill_cavities * scale.spacing**2)
         return Shape(tris[keep])

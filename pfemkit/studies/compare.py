@@ -15,8 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..mesh_quality import HOLE_MIN_AREA
-from .defects import poor_element_share, roughness, spurious_holes
+from .defects import poor_element_share, roughness
 from .runs import RunRecord
 
 log = logging.getLogger(__name__)
@@ -33,14 +32,23 @@ class Window:
 
 
 def variant_of(source):
-    """``("A-PFEM" | "PFEM" | "FEM", boundary detector name)`` of a scene source dict."""
+    """``("A-PFEM" | "PFEM" | "FEM", boundary detector name)`` of a scene source dict.
+
+    A run with one of pfemkit's extensions of the paper (the refiner's
+    ``at_tool``, the alpha shape's ``fill_cavities``) is ``"A-PFEM, extended"``
+    or ``"PFEM, extended"``: the paper's claims are checked on its own method only.
+    """
     strategies = source.get("strategies", {})
     boundary = strategies.get("boundary")
     refine = strategies.get("refine")
     name = lambda spec: spec if isinstance(spec, str) else (spec or {}).get("kind")  # noqa: E731
+    option = lambda spec, key: False if isinstance(spec, str) else bool((spec or {}).get(key))  # noqa: E731
     if boundary is None:
         return "FEM", "-"
-    return ("A-PFEM" if name(refine) == "gauss-point" else "PFEM"), name(boundary)
+    variant = "A-PFEM" if name(refine) == "gauss-point" else "PFEM"
+    if option(refine, "at_tool") or option(boundary, "fill_cavities"):
+        variant += ", extended"
+    return variant, name(boundary)
 
 
 def steady_window(history, share=0.5):
@@ -80,9 +88,7 @@ def metrics(run):
     window = steady_window(h)
     steady = (h["time"] >= window.start) & (h["time"] <= window.end)
     variant, boundary = variant_of(run.source)
-    holes = spurious_holes(last.points, last.triangles, min_area=HOLE_MIN_AREA * spacing**2)
-    max_holes = max(spurious_holes(run.frame(i).points, run.frame(i).triangles, min_area=HOLE_MIN_AREA * spacing**2).count
-                    for i in range(len(run.frames())))  # fmt: skip
+    holes = np.asarray(h["spurious_holes"], dtype=int)  # every step's end mesh, as the driver counted them
     volume0 = float(h["volume"][0])
     return {
         "scene": run.name,
@@ -98,8 +104,9 @@ def metrics(run):
         f"poor_share_below_{POOR_ANGLE:g}deg": poor_element_share(last.points, last.triangles, threshold=POOR_ANGLE),
         "volume_drift_percent": 100.0 * (float(h["volume"][-1]) - volume0) / volume0,
         "max_volume_drift_percent": 100.0 * float(np.max(np.abs(h["volume"] - volume0))) / volume0,
-        "spurious_holes_final": holes.count,
-        "spurious_holes_max": max_holes,
+        "spurious_holes_final": int(holes[-1]),
+        "spurious_holes_max": int(holes.max()),
+        "spurious_hole_steps": int(np.count_nonzero(holes)),
         "roughness_final": roughness(last.points, last.triangles, exclude=free_surface_mask(last, tool, spacing)),
         "wall_time_s": float(run.summary["wall_time"]),
         "cutting_force_mean": float(h["tool_force_x"][steady].mean()) if steady.any() else float("nan"),
@@ -124,7 +131,7 @@ def claims(rows):
     if p2 and a2:
         holds = min(r["spurious_holes_max"] for r in p2) > 0 and max(r["spurious_holes_max"] for r in a2) == 0
         out.append(("PFEM alpha-2 forms a spurious hole, A-PFEM alpha-2 does not", holds,
-                    "most holes in an output step: PFEM " + ", ".join(str(r["spurious_holes_max"]) for r in p2)
+                    "most holes in a step: PFEM " + ", ".join(str(r["spurious_holes_max"]) for r in p2)
                     + " vs A-PFEM " + ", ".join(str(r["spurious_holes_max"]) for r in a2)))  # fmt: skip
     key = f"poor_share_below_{POOR_ANGLE:g}deg"
     pf = [r for r in rows if r["variant"] == "PFEM"]
@@ -175,7 +182,7 @@ def run_scenes(paths, out, *, rerun=False, progress_factory=None):
             with open(summary, encoding="utf-8") as fh:
                 old = json.load(fh)
             finished = old.get("converged") or str(old.get("message", "")).startswith("step ")  # solver stop
-            if old.get("scene_hash") == scene_hash(scene) and finished:
+            if old.get("scene_hash") == scene_hash(scene) and finished and _history_has(target, "spurious_holes"):
                 log.info("reusing the finished run of %s in %s", scene.name, target)
                 records.append(RunRecord.read(target))
                 continue
@@ -183,6 +190,12 @@ def run_scenes(paths, out, *, rerun=False, progress_factory=None):
         simulate(scene, target, overwrite=True, progress=progress)
         records.append(RunRecord.read(target))
     return records
+
+
+def _history_has(directory, column):
+    """Whether the run's ``history.csv`` has ``column`` (runs written before it was added lack it)."""
+    with open(os.path.join(directory, "history.csv"), encoding="utf-8") as fh:
+        return column in fh.readline().strip().split(",")
 
 
 def compare(paths, out, *, rerun=False, picture_steps=None, progress_factory=None):
