@@ -31,15 +31,18 @@ SHIFTS = (0.0, 1e-7, -1e-7)  # of the tool, in mm
 AT_TOOL = {"both": (False, True), "on": (True,), "off": (False,), "keep": (None,)}
 
 
-def run_case(case):
-    """``(scene file, at_tool or None, tool shift, fill_cavities) -> dict`` of the run's figures."""
+def run_case(case, extra=()):
+    """``(scene file, at_tool or None, tool shift, fill_cavities) -> dict`` of the run's figures.
+
+    ``extra``: further ``--set`` overrides (a test shortens the run with them).
+    """
     from pfemkit import load_scene, simulate
     from pfemkit.studies.compare import steady_window
 
     name, at_tool, shift, fill = case
     path = os.path.join(HERE, name)
     edge_x = load_scene(path).source["tool"]["edge_x"]
-    overrides = [f"tool.edge_x={edge_x + shift!r}"]
+    overrides = [f"tool.edge_x={edge_x + shift!r}", *extra]
     if at_tool is not None:
         overrides.append(f"strategies.refine.at_tool={'true' if at_tool else 'false'}")
     if fill > 0.0:

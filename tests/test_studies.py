@@ -136,3 +136,20 @@ def test_extended_examples_differ_from_the_paper_scenes_only_in_the_two_extensio
         source.pop("name")
         source["strategies"].pop("refine")
     assert base == extended
+
+
+def test_the_ensemble_cases_are_the_extended_scene():
+    """volume_ensemble.py's at_tool and fill_cavities overrides give the extended example's run."""
+    import sys
+
+    sys.path.insert(0, EXAMPLES)
+    import volume_ensemble
+
+    short = ["time.steps=20", "time.t_end=0.2"]
+    row = volume_ensemble.run_case(("cutting_apfem_alpha2.toml", True, 0.0, 5.3), short)
+    h = pfemkit.simulate(pfemkit.load_scene(os.path.join(EXAMPLES, "cutting_apfem_extended_alpha2.toml"), short)).history
+    assert row["inserted"] == int(h["n_inserted"].sum()) > 0
+    assert row["drift_percent"] == pytest.approx(100.0 * (h["volume"][-1] / h["volume"][0] - 1.0), rel=1e-12)
+    assert row["cutting_force"] == pytest.approx(h["tool_force_x"][10:].mean(), rel=1e-12)  # the last half after contact
+    with pytest.raises(SystemExit):
+        volume_ensemble.main(["--scenes", "no_such_scene.toml"])
