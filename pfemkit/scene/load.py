@@ -32,6 +32,7 @@ from .model import (
     SolverOptions,
     TimeSpec,
 )
+from .extends import resolve as resolve_extends
 from .overrides import apply_overrides
 from .pfem import read_strategies, read_tool
 from .reader import TableReader, check_number, check_vector
@@ -62,8 +63,10 @@ def load_scene(scene, overrides=()):
     base_dir = "."
     if isinstance(scene, (str, os.PathLike)):
         base_dir = os.path.dirname(os.fspath(scene)) or "."
-        data = read_scene_file(scene)
+        data = resolve_extends(read_scene_file(scene), scene, read_scene_file)
     elif isinstance(scene, dict):
+        if "extends" in scene:
+            raise SceneError("extends", "works in scene files only (it is a path relative to the file)")
         data = scene
     else:
         raise SceneError("", f"a scene is a path or a dict, got {type(scene).__name__}")

@@ -194,8 +194,11 @@ def run_scenes(paths, out, *, rerun=False, progress_factory=None):
 
 def _history_has(directory, column):
     """Whether the run's ``history.csv`` has ``column`` (runs written before it was added lack it)."""
-    with open(os.path.join(directory, "history.csv"), encoding="utf-8") as fh:
-        return column in fh.readline().strip().split(",")
+    try:
+        with open(os.path.join(directory, "history.csv"), encoding="utf-8") as fh:
+            return column in fh.readline().strip().split(",")
+    except OSError:  # no readable history: run it again
+        return False
 
 
 def compare(paths, out, *, rerun=False, picture_steps=None, progress_factory=None):
