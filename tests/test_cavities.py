@@ -25,6 +25,10 @@ def grid():
     return pts, tris, pts[tris].mean(axis=1)
 
 
+def _triples(tris):
+    return {tuple(sorted(t)) for t in np.asarray(tris).tolist()}
+
+
 def _in_cell(centroids, i, j):
     return (np.floor(centroids[:, 0]) == i) & (np.floor(centroids[:, 1]) == j)
 
@@ -92,7 +96,7 @@ def test_alpha2_fills_exactly_the_cavities_a_flood_fill_finds(seed, n, alpha, li
     oracle = keep | _oracle_cavities(pts, qhull.simplices, qhull.neighbors, keep, limit * scale.spacing**2)
     expected = {tuple(sorted(s)) for s in qhull.simplices[oracle].tolist()}
     shape = AlphaShape2(alpha=alpha, fill_cavities=limit).detect(pts, scale)
-    assert {tuple(sorted(s)) for s in shape.triangles.tolist()} == expected
+    assert _triples(shape.triangles) == expected
 
 
 def test_filling_removes_the_holes_of_a_jittered_cloud():
@@ -112,10 +116,6 @@ def test_filling_removes_the_holes_of_a_jittered_cloud():
     filled1 = AlphaShape1(alpha=alpha1, fill_cavities=50.0).detect(pts, scale)
     assert spurious_holes(pts, plain1.triangles).count > 0
     assert spurious_holes(pts, filled1.triangles).count == 0
-
-
-def _triples(tris):
-    return {tuple(sorted(t)) for t in np.asarray(tris).tolist()}
 
 
 @pytest.mark.parametrize("value", [-1.0, float("nan"), "big", True])
