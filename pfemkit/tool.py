@@ -18,6 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .mesh_quality import barycentric
+
 
 @dataclass(frozen=True)
 class Closest:
@@ -163,9 +165,8 @@ class RigidTool:
             near = np.flatnonzero(np.all((low < v) & (v < high), axis=1))
             if len(near) == 0:
                 continue
-            a, b, c = p[near, 0], p[near, 1], p[near, 2]
-            s1, s2, s3 = _side(a, b, v), _side(b, c, v), _side(c, a, v)
-            hit[near[((s1 > 0) & (s2 > 0) & (s3 > 0)) | ((s1 < 0) & (s2 < 0) & (s3 < 0))]] = True
+            w = barycentric(p[near], np.broadcast_to(v, (len(near), 2)))  # nan for a degenerate one
+            hit[near[np.all(w > 0.0, axis=1)]] = True
         return hit
 
     def overlapping_elements(self, points, triangles, tolerance):
@@ -182,8 +183,3 @@ class RigidTool:
         on[used] = self.closest(points[used]).signed_distance <= tolerance
         centroid_in = self.contains(points[triangles].mean(axis=1))
         return (on[triangles].sum(axis=1) >= 2) & centroid_in
-
-
-def _side(a, b, v):
-    """``> 0`` where ``v`` lies left of each segment ``a -> b`` (rows of ``a``, ``b``)."""
-    return (b[:, 0] - a[:, 0]) * (v[1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (v[0] - a[:, 0])
