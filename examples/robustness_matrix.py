@@ -12,9 +12,9 @@ the table of docs/robustness.md::
 import argparse
 import os
 import sys
-import tomllib
 
 import numpy as np
+import tomllib
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 BASE = os.path.join(HERE, "..", "tests", "data", "small_cut.toml")
@@ -104,7 +104,7 @@ def case_scene(name):
 def run_case(name, out=None):
     """Run case ``name``; return ``(result, row)`` with ``row`` the table's figures."""
     import pfemkit
-    from pfemkit.mesh_quality import triangle_areas
+    from pfemkit.mesh.topology import triangle_areas
 
     scene = pfemkit.load_scene(case_scene(name))
     initial_volume = float(np.sum(triangle_areas(scene.domain.points, scene.domain.triangles)))
@@ -131,7 +131,9 @@ def main(argv=None):
     p.add_argument("--all", action="store_true", help="include the slow cases")
     p.add_argument("--out", default=None, help="keep each case's results in DIR/<n>")
     args = p.parse_args(argv)
-    print("| case | outcome | steps | cutbacks | Newton its (in cut-back attempts) | volume drift | F_x last (N/mm) | wall (s) | stop reason |")
+    print(
+        "| case | outcome | steps | cutbacks | Newton its (in cut-back attempts) | volume drift | F_x last (N/mm) | wall (s) | stop reason |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     for i, (name, (_, slow)) in enumerate(CASES.items()):
         if slow and not args.all:

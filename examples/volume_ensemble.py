@@ -77,7 +77,9 @@ def main(argv=None):
     cases = [(s, a, d, args.fill_cavities) for s in scenes for a in AT_TOOL[args.at_tool] for d in SHIFTS]
     with ProcessPoolExecutor(args.workers) as pool:
         rows = list(pool.map(run_case, cases))
-    print("| scene | at_tool | tool shift (mm) | volume drift | most holes in a step | steps with a hole | inserted | F_c (N/mm) |")
+    print(
+        "| scene | at_tool | tool shift (mm) | volume drift | most holes in a step | steps with a hole | inserted | F_c (N/mm) |"
+    )
     print("|---|---|---|---|---|---|---|---|")
     for r in rows:
         at_tool = "as in the scene" if r["at_tool"] is None else ("yes" if r["at_tool"] else "no")

@@ -9,8 +9,8 @@ The public API mirrors the command line::
 
 __version__ = "0.1.0"
 
-from .errors import PfemkitError, SceneError, SolverError  # noqa: E402
+from .errors import PfemkitError, SceneError  # noqa: E402
+from .loop import SimulationResult, simulate  # noqa: E402
 from .scene import load_scene  # noqa: E402
-from .driver import SimulationResult, simulate  # noqa: E402
 
-__all__ = ["PfemkitError", "SceneError", "SimulationResult", "SolverError", "__version__", "load_scene", "simulate"]
+__all__ = ["PfemkitError", "SceneError", "SimulationResult", "__version__", "load_scene", "simulate"]

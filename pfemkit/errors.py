@@ -21,15 +21,22 @@ class SceneError(PfemkitError, ValueError):
         super().__init__(f"scene key '{key}': {message}" if key else message)
 
 
-class SolverError(PfemkitError, RuntimeError):
-    """The nonlinear solve of a step failed even after every cutback."""
-
-    exit_code = 3
-
-
 class InadmissibleState(ArithmeticError):
     """A trial state is unusable (inverted element, NaN or Inf).
 
     Raised inside the Newton loop and handled there (line search, cutback);
     it never reaches a user.
     """
+
+
+class StepFailed(Exception):
+    """A (sub)step could not be solved; ``iterations`` counts the Newton iterations it spent.
+
+    Raised by the solve and by strategies (e.g. a contact model whose
+    penetration check fails); the loop halves the step, and at the smallest
+    substep ends the run with exit code 3, keeping every completed step.
+    """
+
+    def __init__(self, message: str, iterations: int = 0):
+        super().__init__(message)
+        self.iterations = iterations

@@ -3,12 +3,6 @@
 import numpy as np
 
 
-def signed_area(vertices):
-    """Shoelace signed area; positive for counter-clockwise vertex order."""
-    x, y = np.asarray(vertices, dtype=float).T
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
-
-
 def _cross(o, a, b):
     return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
 
@@ -21,10 +15,7 @@ def _segments_cross(p1, p2, q1, q2):
         return True
 
     def on_segment(a, b, c):
-        return (
-            min(a[0], b[0]) <= c[0] <= max(a[0], b[0])
-            and min(a[1], b[1]) <= c[1] <= max(a[1], b[1])
-        )
+        return min(a[0], b[0]) <= c[0] <= max(a[0], b[0]) and min(a[1], b[1]) <= c[1] <= max(a[1], b[1])
 
     return (
         (d1 == 0 and on_segment(q1, q2, p1))

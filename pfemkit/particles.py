@@ -10,12 +10,14 @@ element size the cloud was built for there (A-PFEM inserts particles where
 elements grow beyond it).
 """
 
+from __future__ import annotations
+
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from .materials.state import MaterialState
-from .mesh_quality import triangle_areas
+from .mesh.topology import triangle_areas
 
 
 @dataclass(frozen=True)
@@ -31,7 +33,7 @@ class Particles:
     reference_area: np.ndarray
 
     @classmethod
-    def at_rest(cls, points, triangles):
+    def at_rest(cls, points: np.ndarray, triangles: np.ndarray) -> Particles:
         """Undeformed particles at ``points (N, 2)``, the nodes of the initial mesh ``triangles``."""
         n = len(points)
         area = triangle_areas(points, triangles)
@@ -49,29 +51,38 @@ class Particles:
             reference_area=reference,
         )
 
-    def __len__(self):
+    def __len__(self) -> int:
         return self.x.shape[0]
 
     @property
-    def displacement(self):
+    def displacement(self) -> np.ndarray:
         """``x - X0``."""
         return self.x - self.X0
 
     @property
-    def alpha(self):
+    def alpha(self) -> np.ndarray:
         """Equivalent plastic strain per particle."""
         return self.state[:, 5]
 
-    def updated(self, **changes):
+    def updated(self, **changes: np.ndarray) -> Particles:
         """A new cloud with some fields replaced."""
         return replace(self, **changes)
 
     @property
-    def next_id(self):
+    def next_id(self) -> int:
         """The id the next inserted particle gets."""
         return int(self.ids.max()) + 1 if len(self.ids) else 0
 
-    def appended(self, *, X0, x, v, state, pressure, reference_area):
+    def appended(
+        self,
+        *,
+        X0: np.ndarray,
+        x: np.ndarray,
+        v: np.ndarray,
+        state: np.ndarray,
+        pressure: np.ndarray,
+        reference_area: np.ndarray,
+    ) -> Particles:
         """A new cloud with particles added at the end, with fresh ids."""
         n = len(x)
         return Particles(

@@ -15,8 +15,10 @@ import time
 from collections import defaultdict
 from contextlib import contextmanager
 
-# the phases measured inside a solve, in the order reports list them
-SOLVE_PHASES = ("assemble", "constitutive", "linear_solve", "contact")
+# the phases of a step, in the order history.csv and reports list them: ``solve`` is the whole
+# solve, ``assemble`` .. ``contact`` its parts (measured inside it by :func:`phase`)
+SOLVE_PARTS = ("assemble", "constitutive", "linear_solve", "contact")
+STEP_PHASES = ("detect", "remesh", "solve", *SOLVE_PARTS, "transfer", "refine", "output")
 
 _timer = contextvars.ContextVar("pfemkit_phase_timer", default=None)
 _probe = contextvars.ContextVar("pfemkit_probe", default=None)

@@ -13,12 +13,14 @@ particle) and at abscissa ``edge_x``. ``height`` is the length of the rake
 face above the lowest point and ``flank_length`` that of the flank.
 """
 
+from __future__ import annotations
+
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from .mesh_quality import barycentric
+from .mesh.quality import barycentric
 
 
 @dataclass(frozen=True)
@@ -104,11 +106,11 @@ class RigidTool:
         )
 
     @property
-    def lowest_point(self):
+    def lowest_point(self) -> np.ndarray:
         """The tool's lowest point (on the cutting edge)."""
         return self.vertices[np.argmin(self.vertices[:, 1])]
 
-    def closest(self, points):
+    def closest(self, points: np.ndarray) -> Closest:
         """Signed distance, closest point and outward normal for ``points (n, 2)``."""
         p = np.asarray(points, dtype=float)
         rel = p[:, None, :] - self._a[None, :, :]  # (n, S, 2)
@@ -129,7 +131,7 @@ class RigidTool:
         normal = np.where(on_face[:, None], face, direction)
         return Closest(np.where(inside, -d, d), foot[rows, k], normal)
 
-    def pushed_out(self, points, clearance=0.0):
+    def pushed_out(self, points: np.ndarray, clearance: float = 0.0) -> np.ndarray:
         """``points`` with those inside the tool moved onto its outline (plus ``clearance`` outward)."""
         p = np.array(points, dtype=float)
         inside = self.contains(p)
@@ -138,18 +140,18 @@ class RigidTool:
             p[inside] = near.point + clearance * near.normal
         return p
 
-    def contains(self, points):
+    def contains(self, points: np.ndarray) -> np.ndarray:
         """Whether each point lies strictly inside the tool."""
         p = np.asarray(points, dtype=float)
         side = np.einsum("nsk,sk->ns", p[:, None, :] - self._a[None], self._normal)
         return np.all(side < 0.0, axis=1)
 
     @property
-    def size(self):
+    def size(self) -> float:
         """Diagonal of the tool's bounding box."""
         return float(np.linalg.norm(np.ptp(self.vertices, axis=0)))
 
-    def intruded_elements(self, points, triangles):
+    def intruded_elements(self, points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
         """Mask of the triangles that a vertex of the tool's outline lies strictly inside.
 
         With every node outside the (convex) tool, this is how the tool pokes
@@ -169,7 +171,7 @@ class RigidTool:
             hit[near[np.all(w > 0.0, axis=1)]] = True
         return hit
 
-    def overlapping_elements(self, points, triangles, tolerance):
+    def overlapping_elements(self, points: np.ndarray, triangles: np.ndarray, tolerance: float) -> np.ndarray:
         """Mask of the paper's bad elements (§2.2).
 
         An element is bad when at least two of its nodes lie on the tool

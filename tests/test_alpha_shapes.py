@@ -36,9 +36,7 @@ def test_alpha1_keeps_exactly_the_delaunay_triangles_within_alpha_hmin(seed, n, 
     scale = CloudScale.of(pts)
     h_min = pdist(pts).min()
     assert np.isclose(scale.h_min, h_min, rtol=1e-12)
-    oracle = {
-        tuple(sorted(s)) for s in Delaunay(pts).simplices.tolist() if _circumradius(pts[s]) <= alpha * h_min
-    }
+    oracle = {tuple(sorted(s)) for s in Delaunay(pts).simplices.tolist() if _circumradius(pts[s]) <= alpha * h_min}
     shape = AlphaShape1(alpha=alpha).detect(pts, scale)
     assert _triples(shape.triangles) == oracle
 

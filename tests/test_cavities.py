@@ -8,7 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial import Delaunay
 
-from pfemkit.mesh_quality import spurious_holes, triangle_areas
+from pfemkit.mesh.quality import spurious_holes
+from pfemkit.mesh.topology import triangle_areas
 from pfemkit.strategies import CloudScale
 from pfemkit.strategies.alpha_shape_1 import AlphaShape1
 from pfemkit.strategies.alpha_shape_2 import AlphaShape2, distortion_indices
@@ -93,7 +94,7 @@ def test_alpha2_fills_exactly_the_cavities_a_flood_fill_finds(seed, n, alpha, li
     scale = CloudScale.of(pts)
     qhull = Delaunay(pts)
     keep = distortion_indices(pts, qhull.simplices) <= alpha
-    oracle = keep | _oracle_cavities(pts, qhull.simplices, qhull.neighbors, keep, limit * scale.spacing**2)
+    oracle = keep | _oracle_cavities(pts, qhull.simplices, qhull.neighbors, keep, limit * scale.h_mean**2)
     expected = {tuple(sorted(s)) for s in qhull.simplices[oracle].tolist()}
     shape = AlphaShape2(alpha=alpha, fill_cavities=limit).detect(pts, scale)
     assert _triples(shape.triangles) == expected

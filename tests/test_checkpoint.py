@@ -132,20 +132,21 @@ def test_floor_stop_names_step_condition_and_place(tmp_path):
 
 def test_deep_penetration_is_a_failed_substep(tmp_path):
     out = tmp_path / "pen"
-    stopped = pfemkit(
-        "run", SCENE, "--out", str(out), "--quiet", "--set", "solver.max_penetration=1e-9"
-    )
+    stopped = pfemkit("run", SCENE, "--out", str(out), "--quiet", "--set", "strategies.contact.max_penetration=1e-9")
     assert stopped.returncode == 3, stopped.stderr
-    assert "exceeds solver.max_penetration" in stopped.stderr and " at (" in stopped.stderr
+    assert "exceeds strategies.contact.max_penetration" in stopped.stderr and " at (" in stopped.stderr
 
 
 def test_substeps_halve_on_failure_and_grow_back():
     """The step controller against a fake solve that fails whenever a substep is longer than 0.3 dt."""
     import pfemkit
-    from pfemkit.driver import Simulation, StepFailed, StepOutcome
+    from pfemkit.errors import StepFailed
+    from pfemkit.loop.parts import Parts
+    from pfemkit.loop.solve_step import NO_CONTACT, StepOutcome
+    from pfemkit.loop.substeps import advance
 
     scene = pfemkit.load_scene(SCENE, ["solver.max_cutbacks=4", "solver.max_iterations=10"])
-    sim = Simulation(scene)
+    parts = Parts.of(scene)
     calls = []
 
     def fake_solve(particles, triangles, t0, t1):
@@ -153,10 +154,9 @@ def test_substeps_halve_on_failure_and_grow_back():
         if t1 - t0 > 0.3 * 0.01 + 1e-15 and t0 < 0.005:
             raise StepFailed("no convergence in 10 iterations")
         z = np.zeros(1)
-        return StepOutcome(particles, z, z, z, z, 2, [1.0], {}, np.zeros(2), 0, 0.0, 0, {"solve": 0.0})
+        return StepOutcome(particles, z, z, z, z, 2, [1.0], {}, NO_CONTACT, 0, {"solve": 0.0})
 
-    sim.solve = fake_solve
-    outcome, cutbacks = sim.advance(sim.particles, sim.initial_triangles, 0.0, 0.01)
+    outcome, cutbacks = advance(fake_solve, parts.initial_particles(), scene.domain.triangles, 0.0, 0.01, scene.solver)
     accepted = [(a, b) for a, b in calls if not (b - a > 0.003 + 1e-15 and a < 0.005)]
     lengths = np.round(np.diff(np.array(accepted), axis=1)[:, 0] / 0.01, 12)
     # 1 -> 1/2 -> 1/4 accepted twice (easy), then 1/2 (allowed after t = 0.005), then the rest

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import pfemkit
+from pfemkit.strategies import CloudScale
 from pfemkit.strategies.node_to_surface import NodeToSurface
 from pfemkit.tool import RigidTool
 
@@ -16,7 +17,8 @@ def test_contact_tangent_matches_finite_differences(friction):
     x_n = np.array([[0.3, 1.01], [0.7, 1.02], [0.5, -0.01], [2.0, 2.0]])
     x = x_n + np.array([[0.004, -0.02], [-0.003, -0.025], [0.002, 0.015], [0.0, 0.0]])
     model = NodeToSurface(penalty=10.0, friction=friction)
-    step = model.begin_step(tool, x_n, np.arange(4), spacing=0.1, modulus=1000.0)
+    # a motion of 10 puts every particle within reach of the broad phase
+    step = model.begin_step(tool, x_n, np.arange(4), motion=10.0, scale=CloudScale(0.1, 0.1), modulus=1000.0)
     f, (rows, cols, vals) = step.forces(x)
     jac = np.zeros((8, 8))
     np.add.at(jac, (rows, cols), vals)

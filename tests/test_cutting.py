@@ -64,13 +64,13 @@ def test_history_has_the_pfem_columns(short_run):
 def test_history_counts_the_holes_of_the_written_mesh(short_run):
     import meshio
 
-    from pfemkit.mesh_quality import HOLE_MIN_AREA
+    from pfemkit.mesh.quality import HOLE_MIN_AREA
     from pfemkit.strategies import CloudScale
     from pfemkit.studies.defects import spurious_holes
 
     result, out = short_run
     h = result.history
-    spacing = CloudScale.of(result.scene.domain.points).spacing
+    spacing = CloudScale.of(result.scene.domain.points).h_mean
     for step in (10, 20):  # the output steps of SHORT
         mesh = meshio.read(os.path.join(out, f"{result.scene.name}_{step:06d}.vtu"))
         holes = spurious_holes(mesh.points[:, :2], mesh.cells_dict["triangle"], min_area=HOLE_MIN_AREA * spacing**2)
@@ -125,13 +125,14 @@ def test_example_forms_a_chip(tmp_path):
 
 
 def test_a_mesh_piece_cut_loose_from_the_base_is_not_solved():
-    from pfemkit.driver import Simulation
+    from pfemkit.loop.mesh_step import anchored
+    from pfemkit.loop.parts import Parts
 
-    sim = Simulation(pfemkit.load_scene(example("cutting_pfem_alpha2.toml")))
-    pts, tri = sim.scene.domain.points, sim.scene.domain.triangles
+    parts = Parts.of(pfemkit.load_scene(example("cutting_pfem_alpha2.toml")))
+    pts, tri = parts.scene.domain.points, parts.scene.domain.triangles
     piece = (pts[:, 0] >= 5.0) & (pts[:, 1] >= 0.6)  # the top-right corner
     inside = piece[tri]
     cut = tri[inside.all(axis=1) | ~inside.any(axis=1)]  # drop the elements straddling the corner's edge
-    kept, n_detached = sim._anchored(cut, len(pts))
+    kept, n_detached = anchored(parts, cut, len(pts))
     assert n_detached == int(inside.all(axis=1).sum()) > 0
     assert len(kept) == int((~inside.any(axis=1)).sum())

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import triangle
 
-from pfemkit.meshing import structured_mesh
+from pfemkit.mesh.generate import structured_mesh
 from pfemkit.studies.defects import boundary_loops, loop_area, poor_element_share, roughness, spurious_holes
 
 

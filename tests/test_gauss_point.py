@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from pfemkit.meshing import structured_mesh
+from pfemkit.mesh.generate import structured_mesh
 from pfemkit.particles import Particles
 from pfemkit.strategies import CloudScale, StepMesh
 from pfemkit.strategies.gauss_point import GaussPointInsertion
@@ -70,7 +70,9 @@ def _wedge_step():
     """One triangle that a downward wedge (tip at the origin) pokes into; its nodes are all outside."""
     from pfemkit.tool import RigidTool
 
-    tool = RigidTool([[0.0, 0.0], [1.0, 1.0], [-1.0, 1.0]], rake_angle=0, clearance_angle=0, edge_radius=0, depth_of_cut=0)
+    tool = RigidTool(
+        [[0.0, 0.0], [1.0, 1.0], [-1.0, 1.0]], rake_angle=0, clearance_angle=0, edge_radius=0, depth_of_cut=0
+    )
     pts = np.array([[-0.5, 0.3], [0.5, 0.3], [0.0, -0.5]])
     tri = np.array([[2, 1, 0]])
     before = Particles.at_rest(pts, tri)
@@ -105,12 +107,34 @@ def test_tool_vertex_inside_an_element_gets_a_particle_on_the_outline():
 def test_tool_insertion_needs_a_tool_vertex_inside():
     after, mesh = _wedge_step()
     lowered = after.updated(x=after.x + [0.0, 0.6])  # the tip is now below the triangle
-    view = StepMesh(lowered.x, lowered.x, mesh.triangles, mesh.areas_start, mesh.areas_end, mesh.element_state,
-                    mesh.boundary_nodes, mesh.scale, tool=mesh.tool)
+    view = StepMesh(
+        lowered.x,
+        lowered.x,
+        mesh.triangles,
+        mesh.areas_start,
+        mesh.areas_end,
+        mesh.element_state,
+        mesh.boundary_nodes,
+        mesh.scale,
+        tool=mesh.tool,
+    )
     assert mesh.tool.intruded_elements(lowered.x, mesh.triangles).tolist() == [False]
     assert GaussPointInsertion(mu=1.03, at_tool=True).refine(lowered, view) is lowered
-    no_tool = StepMesh(*[getattr(mesh, f) for f in ("points_start", "points_end", "triangles", "areas_start",
-                                                     "areas_end", "element_state", "boundary_nodes", "scale")])
+    no_tool = StepMesh(
+        *[
+            getattr(mesh, f)
+            for f in (
+                "points_start",
+                "points_end",
+                "triangles",
+                "areas_start",
+                "areas_end",
+                "element_state",
+                "boundary_nodes",
+                "scale",
+            )
+        ]
+    )
     assert GaussPointInsertion(mu=1.03, at_tool=True).refine(after, no_tool) is after
 
 

@@ -10,11 +10,10 @@ import math
 
 import numpy as np
 import pytest
+from conftest import block_scene
 from scipy.optimize import brentq
 
 import pfemkit
-
-from conftest import block_scene
 
 E, NU, SY, K = 210e3, 0.3, 450.0, 129.0
 KAPPA, MU = E / (3 * (1 - 2 * NU)), E / (2 * (1 + NU))
@@ -39,8 +38,13 @@ def point_update(b, Je, alpha, f1, f2, s_inf=None, delta=0.0):
     ftr = norm - math.sqrt(2 / 3) * sat_flow(alpha, s_inf, delta)
     Je1 = Je * j
     if ftr > 0:
-        g = lambda dg: norm - 2 * mubar * dg - math.sqrt(2 / 3) * sat_flow(  # noqa: E731
-            alpha + math.sqrt(2 / 3) * dg, s_inf, delta
+        g = lambda dg: (
+            norm
+            - 2 * mubar * dg
+            - math.sqrt(2 / 3)
+            * sat_flow(  # noqa: E731
+                alpha + math.sqrt(2 / 3) * dg, s_inf, delta
+            )
         )
         dg = brentq(g, 0.0, norm / (2 * mubar), xtol=1e-20, rtol=1e-15, maxiter=500)
         s = [si * (1 - 2 * mubar * dg / norm) for si in s]
@@ -58,7 +62,7 @@ def reference_path(l2_path, s_inf=None, delta=0.0):
     for l2 in l2_path:
         f2 = l2 / l2_prev
 
-        def sxx(f1):
+        def sxx(f1, b=b, Je=Je, alpha=alpha, f2=f2):  # this step's start, bound now
             return point_update(b, Je, alpha, f1, f2, s_inf, delta)[0][0]
 
         f1 = brentq(sxx, 0.5, 2.0, xtol=1e-15, rtol=1e-15)

@@ -2,19 +2,19 @@
 
 import numpy as np
 import pytest
+from conftest import block_scene
 
 import pfemkit
-from pfemkit.driver import Simulation
-
-from conftest import block_scene
+from pfemkit.loop.parts import Parts
+from pfemkit.loop.solve_step import solve_step
 
 
 @pytest.mark.parametrize("kind", ["mixed-up", "nodal-pressure", "displacement"])
 def test_quadratic_convergence_in_plastic_step(steel, kind):
     scene = block_scene(steel, kind=kind, spacing=0.1, steps=1, top=-0.005)
     scene["boundary"][1]["displacement"] = [0.0, 0.0]  # rough bottom: inhomogeneous plastic flow
-    sim = Simulation(pfemkit.load_scene(scene))
-    outcome = sim.solve(sim.particles, sim.initial_triangles, 0.0, 1.0)
+    parts = Parts.of(pfemkit.load_scene(scene))
+    outcome = solve_step(parts, parts.initial_particles(), parts.scene.domain.triangles, 0.0, 1.0)
     alpha = outcome.particles.alpha
     assert alpha.max() > 0.01 and np.ptp(alpha) > 0.005  # plastic, and not uniformly so
     r = np.array(outcome.residuals) / outcome.residuals[0]

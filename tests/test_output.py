@@ -97,12 +97,12 @@ def test_history_file_is_appended_and_equals_the_table(tmp_path):
 def test_progress_eta_counts_only_the_steps_of_this_process(monkeypatch):
     import io
 
-    from pfemkit import cli
+    from pfemkit.cli import progress
 
     clock = iter([0.0, 10.0, 20.0])
-    monkeypatch.setattr(cli.time, "perf_counter", lambda: next(clock))
+    monkeypatch.setattr(progress.time, "perf_counter", lambda: next(clock))
     out = io.StringIO()
-    bar = cli.ProgressBar(stream=out)
+    bar = progress.ProgressBar(stream=out)
     bar(81, 100, 0.81, {"newton_iterations": 5})  # resumed after step 80: one step in 10 s
     bar(90, 100, 0.90, {"newton_iterations": 5})  # ten steps in 20 s, ten to go
     assert out.getvalue().strip().endswith("elapsed 20.0s eta 20.0s")

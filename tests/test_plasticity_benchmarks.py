@@ -8,10 +8,9 @@
 
 import numpy as np
 import pytest
+from cylinder import P_ELASTIC, P_LIM, cylinder_scene, hill_outer_displacement
 
 import pfemkit
-
-from cylinder import P_ELASTIC, P_LIM, cylinder_scene, hill_outer_displacement
 
 
 @pytest.mark.parametrize("kind", ["mixed-up", "nodal-pressure"])

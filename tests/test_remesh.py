@@ -24,7 +24,9 @@ def test_remesh_reproduces_a_shape_with_a_hole_and_ignores_free_particles():
     mesh = DelaunayRemesher().remesh(pts, shape)
     assert {tuple(sorted(t)) for t in mesh.tolist()} == {tuple(sorted(t)) for t in shape.triangles.tolist()}
     p = pts[mesh]
-    signed = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 1, 1] - p[:, 0, 1]) * (p[:, 2, 0] - p[:, 0, 0])
+    signed = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 1, 1] - p[:, 0, 1]) * (
+        p[:, 2, 0] - p[:, 0, 0]
+    )
     assert np.all(signed > 0)  # counter-clockwise
 
 

@@ -68,19 +68,26 @@ def test_a_relative_mesh_of_the_base_is_still_found(tmp_path):
     quads = [[j * 5 + i, j * 5 + i + 1, (j + 1) * 5 + i + 1] for j in range(2) for i in range(4)]
     quads += [[j * 5 + i, (j + 1) * 5 + i + 1, (j + 1) * 5 + i] for j in range(2) for i in range(4)]
     meshio.write(str(tmp_path / "block.vtu"), meshio.Mesh(pts, [("triangle", np.array(quads))]))
-    (tmp_path / "base.toml").write_text(BASE.replace("rectangle = { size = [2.0, 1.0] }\nspacing = 0.25", 'mesh = "block.vtu"'))
+    (tmp_path / "base.toml").write_text(
+        BASE.replace("rectangle = { size = [2.0, 1.0] }\nspacing = 0.25", 'mesh = "block.vtu"')
+    )
     sub = tmp_path / "deeper"
     sub.mkdir()
     (sub / "child.toml").write_text('extends = "../base.toml"\nname = "child"\n')
     scene = pfemkit.load_scene(str(sub / "child.toml"))
     assert len(scene.domain.points) == 15
-    assert os.path.normpath(os.path.join(sub, scene.source["domain"]["mesh"])) == os.path.normpath(tmp_path / "block.vtu")
+    assert os.path.normpath(os.path.join(sub, scene.source["domain"]["mesh"])) == os.path.normpath(
+        tmp_path / "block.vtu"
+    )
 
 
 @pytest.mark.parametrize(
     "files, message",
     [
-        ({"a.toml": 'extends = "b.toml"\nname = "a"\n', "b.toml": 'extends = "a.toml"\nname = "b"\n'}, "cycle: a.toml -> b.toml -> a.toml"),
+        (
+            {"a.toml": 'extends = "b.toml"\nname = "a"\n', "b.toml": 'extends = "a.toml"\nname = "b"\n'},
+            "cycle: a.toml -> b.toml -> a.toml",
+        ),
         ({"a.toml": 'extends = "a.toml"\nname = "a"\n'}, "cycle: a.toml -> a.toml"),
         ({"a.toml": 'extends = "missing.toml"\nname = "a"\n'}, "scene file not found"),
         ({"a.toml": 'extends = 3\nname = "a"\n'}, "must be the path of a scene file, got 3"),

@@ -2,17 +2,16 @@
 
 import numpy as np
 import pytest
+from conftest import STEEL, block_scene
 
 import pfemkit
 from pfemkit.scene.overrides import apply_overrides
-
-from conftest import STEEL, block_scene
 
 
 def test_mesh_file_and_box_selector(tmp_path):
     import meshio
 
-    from pfemkit.meshing import polygon_mesh
+    from pfemkit.mesh.generate import polygon_mesh
 
     points, tris = polygon_mesh([[0, 0], [1, 0], [1, 1], [0, 1]], 0.2)
     path = tmp_path / "square.msh"

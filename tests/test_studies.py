@@ -104,23 +104,34 @@ def test_work_precision_study_on_a_local_cluster(tmp_path):
 
 
 def test_variants_with_an_extension_are_told_apart():
+    from pfemkit.plugins import PartSpec
     from pfemkit.studies.compare import variant_of
 
-    paper = {"strategies": {"boundary": {"kind": "alpha-2", "alpha": 1.3}, "refine": {"kind": "gauss-point"}}}
+    def parts(**given):
+        return {k: PartSpec(k, name, options) for k, (name, options) in given.items()}
+
+    paper = parts(boundary=("alpha-2", {"alpha": 1.3}), refine=("gauss-point", {}))
     assert variant_of(paper) == ("A-PFEM", "alpha-2")
-    assert variant_of({"strategies": {"boundary": "alpha-1"}}) == ("PFEM", "alpha-1")
-    at_tool = {"strategies": {"boundary": "alpha-2", "refine": {"kind": "gauss-point", "at_tool": True}}}
+    assert variant_of(parts(boundary=("alpha-1", {}))) == ("PFEM", "alpha-1")
+    at_tool = parts(boundary=("alpha-2", {}), refine=("gauss-point", {"at_tool": True}))
     assert variant_of(at_tool) == ("A-PFEM, extended", "alpha-2")
-    filled = {"strategies": {"boundary": {"kind": "alpha-1", "fill_cavities": 5.3}}}
-    assert variant_of(filled) == ("PFEM, extended", "alpha-1")
-    off = {"strategies": {"boundary": {"kind": "alpha-1", "fill_cavities": 0.0}, "refine": {"kind": "gauss-point", "at_tool": False}}}
+    assert variant_of(parts(boundary=("alpha-1", {"fill_cavities": 5.3}))) == ("PFEM, extended", "alpha-1")
+    off = parts(boundary=("alpha-1", {"fill_cavities": 0.0}), refine=("gauss-point", {"at_tool": False}))
     assert variant_of(off) == ("A-PFEM", "alpha-1")
-    assert variant_of({"strategies": {}}) == ("FEM", "-")
+    assert variant_of({}) == ("FEM", "-")
+    # a run read back from its records knows the same
+    scene = pfemkit.load_scene(os.path.join(EXAMPLES, "cutting_apfem_extended_alpha2.toml"))
+    assert variant_of(scene.strategies) == ("A-PFEM, extended", "alpha-2")
     # the claims compare the paper's variants only
     rows = [
         {"variant": "PFEM", "alpha_shape": "alpha-2", "spurious_holes_max": 2, "poor_share_below_20deg": 0.1},
         {"variant": "A-PFEM", "alpha_shape": "alpha-2", "spurious_holes_max": 0, "poor_share_below_20deg": 0.0},
-        {"variant": "A-PFEM, extended", "alpha_shape": "alpha-2", "spurious_holes_max": 3, "poor_share_below_20deg": 0.5},
+        {
+            "variant": "A-PFEM, extended",
+            "alpha_shape": "alpha-2",
+            "spurious_holes_max": 3,
+            "poor_share_below_20deg": 0.5,
+        },
     ]
     assert [ok for _, ok, _ in claims(rows)] == [True, True]
 
@@ -147,9 +158,13 @@ def test_the_ensemble_cases_are_the_extended_scene():
 
     short = ["time.steps=20", "time.t_end=0.2"]
     row = volume_ensemble.run_case(("cutting_apfem_alpha2.toml", True, 0.0, 5.3), short)
-    h = pfemkit.simulate(pfemkit.load_scene(os.path.join(EXAMPLES, "cutting_apfem_extended_alpha2.toml"), short)).history
+    h = pfemkit.simulate(
+        pfemkit.load_scene(os.path.join(EXAMPLES, "cutting_apfem_extended_alpha2.toml"), short)
+    ).history
     assert row["inserted"] == int(h["n_inserted"].sum()) > 0
     assert row["drift_percent"] == pytest.approx(100.0 * (h["volume"][-1] / h["volume"][0] - 1.0), rel=1e-12)
-    assert row["cutting_force"] == pytest.approx(h["tool_force_x"][10:].mean(), rel=1e-12)  # the last half after contact
+    assert row["cutting_force"] == pytest.approx(
+        h["tool_force_x"][10:].mean(), rel=1e-12
+    )  # the last half after contact
     with pytest.raises(SystemExit):
         volume_ensemble.main(["--scenes", "no_such_scene.toml"])

@@ -11,7 +11,7 @@ from pfemkit.fem import DisplacementFormulation, MixedUPFormulation, NodalPressu
 from pfemkit.fem.forms import Bases
 from pfemkit.materials import J2Plasticity, MaterialState
 from pfemkit.materials.moduli import from_young_poisson
-from pfemkit.meshing import polygon_mesh
+from pfemkit.mesh.generate import polygon_mesh
 
 
 def _fd_error(system, z, scale):

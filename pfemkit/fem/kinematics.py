@@ -30,8 +30,3 @@ def inv_transpose2(a):
 def to_field(a):
     """Move the leading point axis of ``(n, ...)`` to skfem's ``(..., n, 1)`` layout."""
     return np.moveaxis(a, 0, -1)[..., None]
-
-
-def from_field(a):
-    """Inverse of :func:`to_field`."""
-    return np.moveaxis(a[..., 0], -1, 0)

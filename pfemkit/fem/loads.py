@@ -3,18 +3,6 @@
 import numpy as np
 
 
-def boundary_edges(triangles):
-    """Boundary edges ``(m, 2)`` oriented with the material on their left.
-
-    For counter-clockwise triangles, each edge ``a -> b`` used by only one
-    element has the interior on its left and outward normal ``(dy, -dx)``.
-    """
-    e = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]])
-    key = np.sort(e, axis=1)
-    _, inverse, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
-    return e[counts[inverse.ravel()] == 1]
-
-
 def edges_within(edges, nodes):
     """Edges whose two end particles both belong to ``nodes``."""
     inside = np.zeros(edges.max(initial=0) + 1 if len(edges) else 0, dtype=bool)

@@ -21,6 +21,7 @@ import numpy as np
 
 from ..materials.neo_hookean import volumetric_pressure
 from ..materials.state import VOIGT, MaterialState
+from ..options import finite_number
 from ..timing import phase
 from .assembly import P1Assembler
 from .evaluation import Evaluation, checked_jacobian, head_state
@@ -28,9 +29,9 @@ from .kinematics import det2, embed_plane_strain, inv_transpose2
 from .tangent import evaluate
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class MixedUPFormulation:
-    """Factory of per-step systems for the stabilised P1-P1 mixed formulation."""
+    """Factory of per-step systems for the stabilised P1-P1 mixed formulation (option ``stabilization``)."""
 
     stabilization: float = 1.0
 
@@ -38,8 +39,7 @@ class MixedUPFormulation:
     has_pressure = True
 
     def __post_init__(self):
-        if not self.stabilization > 0:
-            raise ValueError("stabilization must be positive")
+        finite_number("stabilization", self.stabilization, gt=0.0)
 
     nodal_volume = False
 

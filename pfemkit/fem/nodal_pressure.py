@@ -33,7 +33,7 @@ import scipy.sparse as sp
 
 from ..errors import InadmissibleState
 from ..materials.neo_hookean import volumetric_pressure, volumetric_stiffness
-from ..meshing import orient_ccw
+from ..mesh.topology import orient_ccw, signed_areas
 from ..timing import phase
 from .assembly import P1Assembler
 from .evaluation import Evaluation, checked_jacobian, head_state
@@ -88,10 +88,7 @@ class NodalPressureSystem:
         return np.zeros(self.n_dofs)
 
     def _areas(self, x):
-        p = x[self.tri]
-        return 0.5 * (
-            (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1])
-        )
+        return signed_areas(x, self.tri)
 
     def _area_gradient(self, x):
         """``(M, 6)`` gradient of each (signed, CCW-positive) element area."""

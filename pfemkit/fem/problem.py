@@ -15,8 +15,8 @@ class StepProblem:
     ``pressures`` a list of ``(edges, magnitude)`` follower loads acting on
     the deformed configuration ``x_n + du``; ``contact`` a
     :class:`~pfemkit.strategies.ContactStep` (or ``None``) whose forces
-    depend on the current positions too; its stiffness raises the
-    residual's round-off floor ``force_floor``.
+    depend on the current positions too; it may raise the residual's
+    round-off floor ``force_floor`` (:meth:`~pfemkit.strategies.ContactStep.residual_floor`).
     """
 
     def __init__(self, system, x_n, fixed_dofs, fixed_values, dead, pressures, length, force_floor, contact=None):
@@ -24,9 +24,7 @@ class StepProblem:
         self.x_n = x_n
         self.n_u = system.n_u
         self.length = length
-        # round-off in k * x of a stiff contact: the same 1e-5 margin as for the moduli
-        stiffness = contact.stiffness if contact is not None else 0.0
-        self.force_floor = max(force_floor, 1e-5 * stiffness * length)
+        self.force_floor = max(force_floor, contact.residual_floor(length)) if contact is not None else force_floor
         self.fixed = np.asarray(fixed_dofs, dtype=np.int64)
         self.fixed_values = np.asarray(fixed_values, dtype=float)
         mask = np.ones(system.n_dofs, dtype=bool)
@@ -79,13 +77,6 @@ class StepProblem:
         """``f_int - f_ext`` at ``z``."""
         f_ext, _ = self._external(z)
         return ev.force - f_ext
-
-    def contact_force(self, z):
-        """Contact forces ``(2n,)`` on the particles at ``z`` (zeros without contact)."""
-        if self.contact is None:
-            return np.zeros(self.n_u)
-        with phase("contact"):
-            return self.contact.forces(self.x_n + z[: self.n_u].reshape(-1, 2))[0]
 
     def jacobian(self, ev, z):
         """Tangent of the residual, including the follower-load and contact stiffness."""

@@ -20,7 +20,7 @@ import numpy as np
 
 from ..errors import PfemkitError
 from ..particles import Particles
-from .atomic import temporary_beside
+from .atomic import write_bytes
 from .history import History
 
 FILENAME = "checkpoint.npz"
@@ -68,17 +68,7 @@ def save_checkpoint(out, checkpoint):
         meta=np.frombuffer(json.dumps(meta).encode("utf-8"), dtype=np.uint8),
         **arrays,
     )
-    target = os.path.join(out, FILENAME)
-    tmp = temporary_beside(target)
-    try:
-        with open(tmp, "wb") as fh:
-            fh.write(buffer.getvalue())
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, target)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    write_bytes(os.path.join(out, FILENAME), buffer.getvalue(), sync=True)
 
 
 def load_checkpoint(out):

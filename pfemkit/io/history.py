@@ -38,7 +38,9 @@ class History:
 
     def csv_rows(self, start=0):
         """CSV text of the rows from index ``start`` on, without the header."""
-        return _csv([repr(float(v)) if isinstance(v, (float, np.floating)) else v for v in r] for r in self.rows[start:])
+        return _csv(
+            [repr(float(v)) if isinstance(v, (float, np.floating)) else v for v in r] for r in self.rows[start:]
+        )
 
     @classmethod
     def read_csv(cls, path):

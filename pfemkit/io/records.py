@@ -7,10 +7,8 @@ import numpy as np
 
 from .. import __version__
 from ..errors import PfemkitError
+from ..timing import STEP_PHASES
 from .atomic import write_text
-
-# time_solve is the whole solve; assemble .. contact are its parts (pfemkit.timing)
-PHASES = ("detect", "remesh", "solve", "assemble", "constitutive", "linear_solve", "contact", "transfer", "refine", "output")
 
 
 def prepare_output(out, overwrite):
@@ -21,12 +19,16 @@ def prepare_output(out, overwrite):
     if os.path.exists(out) and not os.path.isdir(out):
         raise PfemkitError(f"output path {out} exists and is not a directory")
     if os.path.isdir(out) and os.listdir(out) and not overwrite:
-        raise PfemkitError(f"output directory {out} is not empty; pass --overwrite to replace its results or --resume to continue them")
+        raise PfemkitError(
+            f"output directory {out} is not empty; pass --overwrite to replace its results or --resume to continue them"
+        )
     os.makedirs(out, exist_ok=True)
     return out
 
 
-def history_row(scene, step, t, dt, particles, mesh, outcome, cutbacks, quality, n_inserted, n_relocated, times, holes=0):
+def history_row(
+    scene, step, t, dt, particles, mesh, outcome, cutbacks, quality, n_inserted, n_relocated, times, holes=0
+):
     """One ``history.csv`` row (the wall-time columns are filled in by the caller).
 
     ``quality`` is the mesh's smallest angle, ``holes`` its spurious holes.
@@ -52,13 +54,13 @@ def history_row(scene, step, t, dt, particles, mesh, outcome, cutbacks, quality,
         "n_relocated": n_relocated,
         "min_angle": quality,
         "spurious_holes": int(holes),
-        "tool_force_x": float(outcome.tool_force[0]),
-        "tool_force_y": float(outcome.tool_force[1]),
-        "contact_particles": outcome.contact_particles,
-        "max_penetration": outcome.penetration,
+        "tool_force_x": float(outcome.contact.tool_force[0]),
+        "tool_force_y": float(outcome.contact.tool_force[1]),
+        "contact_particles": outcome.contact.n_active,
+        "max_penetration": outcome.contact.penetration,
         "augmentations": outcome.augmentations,
     }
-    for phase in PHASES:
+    for phase in STEP_PHASES:
         row[f"time_{phase}"] = float(times.get(phase, 0.0))
     row["step_wall_time"] = row["wall_time"] = 0.0
     for name, (rx, ry) in outcome.reactions.items():
@@ -106,6 +108,11 @@ def write_summary(out, scene, history, particles, triangles, converged, message,
         "n_particles": len(particles),
         "n_elements": int(len(triangles)),
         "strategies": dict(scene.strategy_names),
+        # every part with its options: what a reader of the run asks (pfemkit.studies.runs)
+        "parts": {
+            key: {"name": spec.name, "distribution": spec.distribution, "options": spec.options}
+            for key, spec in {"material": scene.material, "formulation": scene.formulation, **scene.strategies}.items()
+        },
         "linear_solver": solver_name(scene.solver.linear),
         "final_time": float(history["time"][-1]) if len(history) else 0.0,
     }

@@ -74,7 +74,10 @@ class OutputSeries:
 def _point_data(particles, triangles, stress, areas):
     s = stress
     nodal = element_to_particles(
-        triangles, areas, np.column_stack([s[:, 0, 0], s[:, 1, 1], s[:, 0, 1], s[:, 2, 2], von_mises(s)]), len(particles)
+        triangles,
+        areas,
+        np.column_stack([s[:, 0, 0], s[:, 1, 1], s[:, 0, 1], s[:, 2, 2], von_mises(s)]),
+        len(particles),
     )
     pad = lambda a: np.column_stack([a, np.zeros(len(a))])  # noqa: E731  (ParaView wants 3-vectors)
     return {

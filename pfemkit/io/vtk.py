@@ -15,7 +15,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from .atomic import temporary_beside, write_text
+from .atomic import write_text, write_with
 
 
 class PVDWriter:
@@ -57,13 +57,7 @@ class PVDWriter:
             cell_data={k: [np.asarray(v, dtype=float)] for k, v in (cell_data or {}).items()},
         )
         target = os.path.join(self.directory, filename)
-        tmp = temporary_beside(target)
-        try:
-            meshio.write(tmp, mesh, file_format="vtu")
-            os.replace(tmp, target)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+        write_with(target, lambda tmp: meshio.write(tmp, mesh, file_format="vtu"))
         self.entries.append((float(time), filename))
         self._write_index()
         return filename

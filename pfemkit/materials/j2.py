@@ -60,9 +60,7 @@ class J2Plasticity:
         """Current uniaxial yield stress ``sigma_y(alpha)``."""
         sy = self.yield_stress + self.hardening_modulus * alpha
         if self.saturates:
-            sy = sy + (self.saturation_stress - self.yield_stress) * (
-                1.0 - np.exp(-self.saturation_exponent * alpha)
-            )
+            sy = sy + (self.saturation_stress - self.yield_stress) * (1.0 - np.exp(-self.saturation_exponent * alpha))
         return sy
 
     def flow_stress_slope(self, alpha):

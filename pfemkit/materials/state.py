@@ -55,6 +55,4 @@ class MaterialState:
 
     def repeat(self, times):
         """The state tiled ``times`` over (used to batch complex-step evaluations)."""
-        return MaterialState(
-            np.tile(self.bbar_e, (times, 1, 1)), np.tile(self.Je, times), np.tile(self.alpha, times)
-        )
+        return MaterialState(np.tile(self.bbar_e, (times, 1, 1)), np.tile(self.Je, times), np.tile(self.alpha, times))

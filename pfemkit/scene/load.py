@@ -6,41 +6,29 @@ polygon, and selectors that match no particle all raise
 :class:`~pfemkit.errors.SceneError` with the key path.
 """
 
-import os
-import re
-from dataclasses import replace
+from __future__ import annotations
 
-import numpy as np
+import os
+from collections.abc import Sequence
+from dataclasses import replace
 
 try:
     import tomllib
 except ModuleNotFoundError:  # Python < 3.11
     import tomli as tomllib
 
-from .. import fem, materials, meshing
+from .. import plugins
 from ..errors import SceneError
-from ..geometry import first_self_intersection, signed_area
-from .model import (
-    Amplitude,
-    Boundary,
-    Component,
-    Domain,
-    OutputSpec,
-    Probe,
-    Scene,
-    Selector,
-    SolverOptions,
-    TimeSpec,
-)
+from ..fem import DEFAULT_FORMULATION
+from .domain import NAME, read_amplitude, read_boundary, read_domain, read_probe
 from .extends import resolve as resolve_extends
+from .model import Amplitude, OutputSpec, Scene, SolverOptions, TimeSpec
 from .overrides import apply_overrides
 from .pfem import read_strategies, read_tool
-from .reader import TableReader, check_number, check_vector
-
-_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_-]*$")
+from .reader import TableReader
 
 
-def read_scene_file(path):
+def read_scene_file(path: str | os.PathLike) -> dict:
     """Parse a TOML scene file into a dict."""
     try:
         with open(path, "rb") as fh:
@@ -51,11 +39,13 @@ def read_scene_file(path):
         raise SceneError("", f"{path}: invalid TOML: {exc}") from None
 
 
-def load_scene(scene, overrides=()):
+def load_scene(scene: str | os.PathLike | dict | Scene, overrides: Sequence[str] = ()) -> Scene:
     """Validate ``scene`` (a path to a TOML file, a dict, or a Scene) and return a Scene.
 
-    ``overrides`` are ``"key.path=value"`` strings, as given to ``--set``.
+    ``overrides`` are ``"key.path=value"`` strings, as given to ``--set`` (one string is one override).
     """
+    if isinstance(overrides, str):
+        overrides = [overrides]
     if isinstance(scene, Scene):
         if overrides:
             return load_scene(scene.source, overrides)
@@ -77,265 +67,55 @@ def load_scene(scene, overrides=()):
 def _build(data, base_dir):
     root = TableReader(data)
     name = root.string("name")
-    if not _NAME.match(name):
+    if not NAME.match(name):
         root.fail_key("name", f"must start with a letter and use letters, digits, '-' or '_', got {name!r}")
     if not root.has("material"):
         root.fail_key("material", "is required: add a [material] table with a model")
-    material = _material(root.table("material"))
-    formulation = _formulation(root.table("formulation", default={}), material)
-    domain = _domain(root.table("domain"), base_dir)
+    material = _part(root, "material", "model", None)
+    formulation = _part(root, "formulation", "kind", DEFAULT_FORMULATION)
+    domain = read_domain(root.table("domain"), base_dir)
     time = _time(root.table("time", default={}))
-    boundaries = tuple(_boundary(r, domain, time) for r in root.tables("boundary"))
+    boundaries = tuple(read_boundary(r, domain, time) for r in root.tables("boundary"))
     names = [b.name for b in boundaries]
     for i, n in enumerate(names):
         if n in names[:i]:
             root.fail_key(f"boundary[{i}].name", f"duplicate boundary name {n!r}")
-    probes = tuple(_probe(r, domain) for r in root.tables("probe"))
+    probes = tuple(read_probe(r, domain) for r in root.tables("probe"))
     output = _output(root.table("output", default={}))
     solver = _solver(root.table("solver", default={}))
     tool = read_tool(root.table("tool"), domain) if root.has("tool") else None
-    strategies, contact, names = read_strategies(root.table("strategies", default={}), tool is not None)
+    strategies = read_strategies(root.table("strategies", default={}), tool is not None)
     if solver.line_search == "auto":
         # contact needs a decreasing residual; nearly incompressible bulk must not be held to one
-        solver = replace(solver, line_search="residual" if contact is not None else "admissible")
+        solver = replace(solver, line_search="residual" if "contact" in strategies else "admissible")
     root.done()
     return Scene(
-        name,
-        material,
-        formulation,
-        domain,
-        boundaries,
-        probes,
-        time,
-        output,
-        solver,
-        data,
-        strategies=strategies,
-        tool=tool,
-        contact=contact,
-        strategy_names=names,
-    )
+        name, material, formulation, domain, boundaries, probes, time, output, solver, data,
+        strategies=strategies, tool=tool,
+    )  # fmt: skip
 
 
-def _material(reader):
-    model = reader.string("model", choices=materials.material_names())
-    try:
-        material = materials.material_factory(model)(reader)
-    except ValueError as exc:
-        if isinstance(exc, SceneError):
-            raise
-        reader.fail(str(exc))
-    reader.done()
-    return material
-
-
-def _formulation(reader, material):
-    kind = reader.string("kind", default=fem.DEFAULT_FORMULATION, choices=fem.formulation_names())
-    formulation = fem.formulation_factory(kind)(reader, material)
-    reader.done()
-    return formulation
-
-
-def _domain(reader, base_dir):
-    sources = [k for k in ("polygon", "rectangle", "mesh") if reader.has(k)]
-    if len(sources) != 1:
-        reader.fail("give exactly one of polygon, rectangle or mesh")
-    source = sources[0]
-    divisions = reader.raw("divisions", default=None)
-    spacing = reader.number("spacing", gt=0.0, default=None)
-    layout = reader.string("layout", default="unstructured", choices=["unstructured", "grid"])
-    if layout == "grid" and spacing is None:
-        reader.fail_key("layout", "a grid layout needs a spacing")
-    if source == "mesh":
-        path = reader.string("mesh")
-        full = path if os.path.isabs(path) else os.path.join(base_dir, path)
-        if not os.path.exists(full):
-            reader.fail_key("mesh", f"mesh file not found: {full}")
-        try:
-            points, tris = meshing.file_mesh(full)
-        except Exception as exc:  # meshio raises many kinds
-            reader.fail_key("mesh", f"cannot read {full}: {exc}")
-        if divisions is not None:
-            reader.fail_key("divisions", "does not apply to a mesh file")
-    else:
-        vertices = _domain_vertices(reader, source)
-        if divisions is not None:
-            if spacing is not None:
-                reader.fail("give either spacing or divisions, not both")
-            if len(vertices) != 4:
-                reader.fail_key("divisions", "needs a rectangle or a 4-vertex polygon")
-            if not (
-                isinstance(divisions, list)
-                and len(divisions) == 2
-                and all(isinstance(d, int) and not isinstance(d, bool) and d >= 1 for d in divisions)
-            ):
-                reader.fail_key("divisions", f"must be two positive integers [nx, ny], got {divisions!r}")
-            points, tris = meshing.structured_mesh(vertices, *divisions)
-        else:
-            if spacing is None:
-                reader.fail_key("spacing", "is required (target particle spacing)")
-            extent = np.ptp(np.asarray(vertices), axis=0).max()
-            if spacing > extent:
-                reader.fail_key("spacing", f"{spacing:g} is larger than the domain ({extent:g})")
-            if extent / spacing > 2000:
-                reader.fail_key("spacing", f"{spacing:g} would make over 2000 particles per side")
-            if layout == "grid":
-                if source != "rectangle":
-                    reader.fail_key("layout", "a grid layout needs a rectangle")
-                (x0, y0), (x1, _), (_, y1) = vertices[0], vertices[1], vertices[2]
-                nx, ny = (max(1, int(round(d / spacing))) for d in (x1 - x0, y1 - y0))
-                points, tris = meshing.structured_mesh(vertices, nx, ny)
-            else:
-                points, tris = meshing.polygon_mesh(vertices, spacing)
-    if len(tris) == 0:
-        reader.fail("the domain produced no elements")
-    if spacing is None:
-        edges = points[tris] - points[np.roll(tris, -1, axis=1)]
-        spacing = float(np.mean(np.linalg.norm(edges, axis=2)))
-    reader.done()
-    return Domain(points, tris, spacing, source)
-
-
-def _domain_vertices(reader, source):
-    if source == "rectangle":
-        rect = reader.table("rectangle")
-        (x0, y0), (w, h) = rect.vector("origin", 2, default=[0.0, 0.0]), rect.vector("size", 2)
-        if w <= 0 or h <= 0:
-            rect.fail_key("size", f"must be positive, got {[w, h]}")
-        rect.done()
-        return [(x0, y0), (x0 + w, y0), (x0 + w, y0 + h), (x0, y0 + h)]
-    vertices = reader.points("polygon", min_count=3)
-    extent = np.ptp(np.asarray(vertices), axis=0).max()
-    if extent == 0 or abs(signed_area(vertices)) <= 1e-12 * extent**2:
-        reader.fail_key("polygon", "is degenerate (zero area)")
-    crossing = first_self_intersection(vertices)
-    if crossing is not None:
-        i, j = crossing
-        reader.fail_key("polygon", f"is self-intersecting: edges {i} and {j} cross")
-    return vertices
-
-
-def _amplitude(value, path, t_end):
-    if not isinstance(value, list) or len(value) < 2:
-        raise SceneError(path, "must be a list of at least two [t, a] pairs")
-    pairs = [check_vector(p, f"{path}[{i}]", 2) for i, p in enumerate(value)]
-    times = [p[0] for p in pairs]
-    if any(b <= a for a, b in zip(times, times[1:])):
-        raise SceneError(path, "times must be strictly increasing")
-    if times[0] > 0 or times[-1] < t_end:
-        raise SceneError(path, f"must cover t = 0 .. {t_end:g}")
-    return Amplitude(tuple(times), tuple(p[1] for p in pairs))
+def _part(root, key, name_key, default):
+    """The :class:`~pfemkit.plugins.PartSpec` of the table ``key`` (``[material]``, ``[formulation]``), validated."""
+    table = root.raw(key, default={})
+    if not isinstance(table, dict):
+        root.fail_key(key, f"must be a table with {name_key}, got {table!r}")
+    if name_key not in table and default is not None:
+        table = {name_key: default, **table}
+    part = plugins.spec(key, table, key, name_key=name_key)
+    plugins.build(part)  # the constructor validates the options: refuse the scene now
+    return part
 
 
 def _time(reader):
     steps = reader.integer("steps", ge=1, default=10)
     t_end = reader.number("t_end", gt=0.0, default=1.0)
     if reader.has("amplitude"):
-        amplitude = _amplitude(reader.raw("amplitude"), reader.key_path("amplitude"), t_end)
+        amplitude = read_amplitude(reader.raw("amplitude"), reader.key_path("amplitude"), t_end)
     else:
         amplitude = Amplitude((0.0, t_end), (0.0, 1.0))
     reader.done()
     return TimeSpec(steps, t_end, amplitude)
-
-
-def _selector(reader, domain):
-    tol = reader.number("tolerance", gt=0.0, default=1e-6 * domain.size)
-    kinds = [k for k in ("x", "y", "box", "circle", "segment") if reader.has(k)]
-    if len(kinds) != 1:
-        reader.fail("give exactly one selector: x, y, box, circle or segment")
-    kind = kinds[0]
-    if kind in ("x", "y"):
-        params = (reader.number(kind),)
-    elif kind == "box":
-        params = tuple(reader.vector("box", 4))
-        if params[2] < params[0] or params[3] < params[1]:
-            reader.fail_key("box", "must be [x0, y0, x1, y1] with x1 >= x0 and y1 >= y0")
-    elif kind == "circle":
-        params = tuple(reader.vector("circle", 3))
-        if params[2] < 0:
-            reader.fail_key("circle", "radius must be >= 0")
-    else:
-        pts = reader.points("segment", min_count=2)
-        if len(pts) != 2:
-            reader.fail_key("segment", "must be two points [[x0, y0], [x1, y1]]")
-        params = (tuple(pts[0]), tuple(pts[1]))
-    reader.done()
-    selector = Selector(kind, params, tol)
-    nodes = np.flatnonzero(selector.mask(domain.points))
-    if len(nodes) == 0:
-        reader.fail(f"selector {kind} = {_short(params)} matches no particle")
-    return selector, nodes
-
-
-def _short(params):
-    return str(list(params)).replace("(", "[").replace(")", "]")
-
-
-def _components(reader, key):
-    value = reader.raw(key)
-    path = reader.key_path(key)
-    if not isinstance(value, list) or len(value) != 2:
-        raise SceneError(path, f"must be two components [ux, uy], got {value!r}")
-    out = []
-    for i, c in enumerate(value):
-        cpath = f"{path}[{i}]"
-        if c == "free":
-            out.append(Component("free"))
-        elif isinstance(c, dict):
-            if set(c) != {"affine"}:
-                raise SceneError(cpath, "a table component must be { affine = [[a11, a12], [a21, a22]] }")
-            rows = c["affine"]
-            if not isinstance(rows, list) or len(rows) != 2:
-                raise SceneError(f"{cpath}.affine", "must be a 2x2 matrix [[a11, a12], [a21, a22]]")
-            matrix = [check_vector(r, f"{cpath}.affine[{k}]", 2) for k, r in enumerate(rows)]
-            out.append(Component("affine", row=tuple(matrix[i])))
-        elif isinstance(c, str):
-            raise SceneError(cpath, f"unknown component {c!r}; allowed: a number, 'free', or {{ affine = ... }}")
-        else:
-            out.append(Component("value", value=check_number(c, cpath)))
-    return tuple(out)
-
-
-def _boundary(reader, domain, time):
-    name = reader.string("name")
-    if not _NAME.match(name):
-        reader.fail_key("name", f"must start with a letter and use letters, digits, '-' or '_', got {name!r}")
-    selector, nodes = _selector(reader.table("select"), domain)
-    kinds = [k for k in ("displacement", "velocity", "traction", "pressure") if reader.has(k)]
-    if len(kinds) != 1:
-        reader.fail("give exactly one of displacement, velocity, traction or pressure")
-    kind = kinds[0]
-    fields = {}
-    if kind in ("displacement", "velocity"):
-        fields["components"] = _components(reader, kind)
-        if kind == "velocity" and any(c.kind == "affine" for c in fields["components"]):
-            reader.fail_key(kind, "affine components apply to displacement only")
-    elif kind == "traction":
-        fields["traction"] = tuple(reader.vector("traction", 2))
-    else:
-        fields["pressure"] = reader.number("pressure")
-    if kind in ("traction", "pressure") and len(nodes) < 2:
-        reader.fail_key("select", f"a {kind} needs at least two boundary particles, matched {len(nodes)}")
-    amplitude = None
-    if reader.has("amplitude"):
-        amplitude = _amplitude(reader.raw("amplitude"), reader.key_path("amplitude"), time.t_end)
-    elif kind == "velocity":  # a prescribed speed is a speed: it does not ramp with time.amplitude
-        amplitude = Amplitude((0.0, time.t_end), (1.0, 1.0))
-    reader.done()
-    return Boundary(name, selector, kind, amplitude=amplitude, nodes=nodes, **fields)
-
-
-def _probe(reader, domain):
-    name = reader.string("name")
-    if not _NAME.match(name):
-        reader.fail_key("name", f"must start with a letter and use letters, digits, '-' or '_', got {name!r}")
-    point = tuple(reader.vector("point", 2))
-    dist = np.linalg.norm(domain.points - np.asarray(point), axis=1)
-    particle = int(np.argmin(dist))
-    if dist[particle] > domain.spacing:
-        reader.fail_key("point", f"{list(point)} is farther than one spacing from every particle")
-    reader.done()
-    return Probe(name, point, particle)
 
 
 def _output(reader):
@@ -369,6 +149,11 @@ def _linear_solver(reader, default):
 
 
 def _solver(reader):
+    if reader.has("max_penetration"):
+        reader.fail_key(
+            "max_penetration",
+            'is an option of the contact model: strategies.contact = { kind = "node-to-surface", max_penetration = ... }',
+        )
     d = SolverOptions()
     opts = SolverOptions(
         max_iterations=reader.integer("max_iterations", ge=1, le=1000, default=d.max_iterations),
@@ -376,7 +161,6 @@ def _solver(reader):
         increment_tolerance=reader.number("increment_tolerance", gt=0.0, lt=1.0, default=d.increment_tolerance),
         line_search=_line_search(reader, d.line_search),
         max_cutbacks=reader.integer("max_cutbacks", ge=0, le=30, default=d.max_cutbacks),
-        max_penetration=reader.number("max_penetration", gt=0.0, default=d.max_penetration),
         linear=_linear_solver(reader, d.linear),
     )
     reader.done()

@@ -5,6 +5,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..geometry import distance_to_segment
+from ..plugins import PartSpec
+from ..tool import RigidTool
 
 
 @dataclass(frozen=True)
@@ -125,7 +127,6 @@ class SolverOptions:
     increment_tolerance: float = 1e-10
     line_search: str = "auto"  # "auto" | "admissible" | "residual" | "none"; auto is resolved at load
     max_cutbacks: int = 6
-    max_penetration: float = 0.25  # fraction of the particle spacing
     linear: str = "auto"  # "auto" | "superlu" | "pardiso" (pfemkit.fem.linear)
 
 
@@ -137,32 +138,28 @@ class OutputSpec:
     vtk: bool = True
 
 
-@dataclass(frozen=True)
-class Strategies:
-    """The PFEM loop's strategy objects named by the scene's ``[strategies]`` table.
-
-    ``refine`` is ``None`` when the scene names none (plain PFEM).
-    """
-
-    boundary: object
-    remesh: object
-    refine: object = None
+STRATEGY_KEYS = ("boundary", "remesh", "refine", "contact")
+"""The keys of the ``[strategies]`` table, in the loop's order."""
 
 
 @dataclass(frozen=True)
 class Scene:
-    """A fully validated simulation set-up.
+    """A fully validated simulation set-up: data only.
 
-    ``strategies`` is ``None`` for a plain updated-Lagrangian run on the
-    initial mesh (no boundary detection or remeshing); ``tool`` is ``None``
-    without a ``[tool]`` table, and then ``contact`` (the contact model) is
-    ``None`` too. ``strategy_names`` maps each strategy key to
-    ``"name (distribution)"``, for the record.
+    ``material``, ``formulation`` and each entry of ``strategies`` (keys of
+    :data:`STRATEGY_KEYS` the scene uses) are :class:`~pfemkit.plugins.PartSpec`:
+    a registered name with its options; :func:`pfemkit.plugins.build` makes
+    the live objects, once per run. Without a ``boundary`` strategy the run
+    is a plain updated-Lagrangian one on the initial mesh (no boundary
+    detection or remeshing). ``tool`` is the rigid tool's geometry, or
+    ``None`` without a ``[tool]`` table (and then there is no ``contact``).
+    ``source`` is the validated input as a dict: the run's records hash it
+    and store it beside the results; nothing reads parameters back from it.
     """
 
     name: str
-    material: object
-    formulation: object
+    material: PartSpec
+    formulation: PartSpec
     domain: Domain
     boundaries: tuple
     probes: tuple
@@ -170,7 +167,15 @@ class Scene:
     output: OutputSpec
     solver: SolverOptions
     source: dict = field(compare=False, repr=False)
-    strategies: Strategies | None = None
-    tool: object = None
-    contact: object = None
-    strategy_names: dict = field(default_factory=dict, compare=False)
+    strategies: dict = field(default_factory=dict)
+    tool: RigidTool | None = None
+
+    @property
+    def is_pfem(self) -> bool:
+        """Whether the loop detects the boundary and remeshes every step."""
+        return "boundary" in self.strategies
+
+    @property
+    def strategy_names(self) -> dict:
+        """``{key: "name (distribution)"}`` of every strategy, for the record."""
+        return {k: self.strategies[k].label for k in STRATEGY_KEYS if k in self.strategies}

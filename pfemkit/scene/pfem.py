@@ -2,45 +2,36 @@
 
 import numpy as np
 
-from .. import strategies as strat
-from ..geometry import first_self_intersection, signed_area
+from .. import plugins
+from ..geometry import first_self_intersection
+from ..mesh.topology import polygon_area
 from ..tool import RigidTool
-from .model import Strategies
+from .model import STRATEGY_KEYS
 
 DEFAULT_REMESHER = "delaunay"
 DEFAULT_CONTACT = "node-to-surface"
 
 
-def _described(key, spec):
-    registry = strat.REGISTRIES[key]
-    name = spec if isinstance(spec, str) else spec.get("kind")
-    entry = next(e for e in registry.entries() if e.name == name)
-    return f"{name} ({entry.distribution})"
-
-
 def read_strategies(reader, has_tool):
-    """``(Strategies | None, contact model | None, names)`` from the ``[strategies]`` table."""
-    specs = {}
-    for key in ("boundary", "remesh", "refine", "contact"):
-        if reader.has(key):
-            specs[key] = reader.raw(key)
+    """``{key: PartSpec}`` of the ``[strategies]`` table, defaults filled in, each validated by building it."""
+    given = {key: reader.raw(key) for key in STRATEGY_KEYS if reader.has(key)}
     reader.done()
-    if "contact" in specs and not has_tool:
+    if "contact" in given and not has_tool:
         reader.fail_key("contact", "a contact model needs a [tool] table")
-    if has_tool and "contact" not in specs:
-        specs["contact"] = DEFAULT_CONTACT
-    built = {k: strat.build_strategy(k, v, reader.key_path(k)) for k, v in specs.items()}
-    names = {k: _described(k, v) for k, v in specs.items()}
-    contact = built.pop("contact", None)
-    if "boundary" not in built:
+    if "boundary" not in given:
         for key in ("remesh", "refine"):
-            if key in built:
+            if key in given:
                 reader.fail_key(key, "needs a boundary detector: add strategies.boundary (e.g. 'alpha-2')")
-        return None, contact, names
-    if "remesh" not in built:
-        built["remesh"] = strat.build_strategy("remesh", DEFAULT_REMESHER, reader.key_path("remesh"))
-        names["remesh"] = _described("remesh", DEFAULT_REMESHER)
-    return Strategies(built["boundary"], built["remesh"], built.get("refine")), contact, names
+    else:
+        given.setdefault("remesh", DEFAULT_REMESHER)
+    if has_tool:
+        given.setdefault("contact", DEFAULT_CONTACT)
+    specs = {}
+    for key in STRATEGY_KEYS:
+        if key in given:
+            specs[key] = plugins.spec(key, given[key], reader.key_path(key))
+            plugins.build(specs[key])  # the constructor validates the options: refuse the scene now
+    return specs
 
 
 def read_tool(reader, domain):
@@ -52,10 +43,10 @@ def read_tool(reader, domain):
                 reader.fail_key(key, "does not apply to a polygon tool")
         if first_self_intersection(vertices) is not None:
             reader.fail_key("polygon", "is self-intersecting")
-        if abs(signed_area(vertices)) <= 1e-12 * np.ptp(np.asarray(vertices), axis=0).max() ** 2:
+        if abs(polygon_area(vertices)) <= 1e-12 * np.ptp(np.asarray(vertices), axis=0).max() ** 2:
             reader.fail_key("polygon", "is degenerate (zero area)")
         v = np.asarray(vertices, dtype=float)
-        if signed_area(vertices) < 0:
+        if polygon_area(vertices) < 0:
             v = v[::-1]
         try:
             tool = RigidTool(v, rake_angle=None, clearance_angle=None, edge_radius=0.0, depth_of_cut=None)

@@ -11,10 +11,10 @@ PFEM literature), because particles that come close during cutting would
 otherwise drive it to zero.
 """
 
+from ..options import finite_number
 from .base import BoundaryDetector, Shape
 from .cavities import enclosed_cavities
 from .delaunay import circumradii, delaunay
-from .options import finite_number
 
 
 class AlphaShape1(BoundaryDetector):
@@ -33,5 +33,5 @@ class AlphaShape1(BoundaryDetector):
         tris = delaunay(points)
         keep = circumradii(points, tris) <= self.alpha * scale.h_min
         if self.fill_cavities > 0.0:
-            keep |= enclosed_cavities(points, tris, keep, max_area=self.fill_cavities * scale.spacing**2)
+            keep |= enclosed_cavities(points, tris, keep, max_area=self.fill_cavities * scale.h_mean**2)
         return Shape(tris[keep])

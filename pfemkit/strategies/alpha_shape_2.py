@@ -11,10 +11,10 @@ ones later dropped included, enter ``h_n``, as in the paper.
 
 import numpy as np
 
+from ..options import finite_number
 from .base import BoundaryDetector, Shape
 from .cavities import enclosed_cavities
 from .delaunay import circumradii, delaunay, shortest_edges
-from .options import finite_number
 
 
 def distortion_indices(points, triangles):
@@ -38,7 +38,7 @@ class AlphaShape2(BoundaryDetector):
 
     ``fill_cavities`` (default 0, the paper's detection): keep the dropped
     elements of every cavity that kept elements enclose on all sides, when
-    its area is at most ``fill_cavities`` times the squared cloud spacing
+    its area is at most ``fill_cavities`` times ``scale.h_mean`` squared
     (:mod:`pfemkit.strategies.cavities`). An extension, not in the paper.
     """
 
@@ -47,9 +47,9 @@ class AlphaShape2(BoundaryDetector):
         self.fill_cavities = finite_number("fill_cavities", fill_cavities, ge=0.0)
 
     def detect(self, points, scale):
-        """Shape of ``points``; ``scale.spacing`` only sizes the cavities filled (the index is local)."""
+        """Shape of ``points``; ``scale.h_mean`` only sizes the cavities filled (the index is local)."""
         tris = delaunay(points)
         keep = distortion_indices(points, tris) <= self.alpha
         if self.fill_cavities > 0.0:
-            keep |= enclosed_cavities(points, tris, keep, max_area=self.fill_cavities * scale.spacing**2)
+            keep |= enclosed_cavities(points, tris, keep, max_area=self.fill_cavities * scale.h_mean**2)
         return Shape(tris[keep])

@@ -3,16 +3,25 @@
 Each interface has one main method. Implementations are classes whose
 constructor takes the scene's options as keyword-only arguments and
 validates them (raising ``ValueError`` with a message naming the option);
-the driver constructs each named strategy once per run. A strategy must
+the loop builds each named strategy once per run (:func:`pfemkit.plugins.build`). A strategy must
 not mutate its arguments: everything it returns is new. Indices refer to
 the particle cloud's row order, which never changes during a run (refiners
 append, never remove or reorder).
 """
 
+from __future__ import annotations
+
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from ..mesh.topology import boundary_edges
+
+if TYPE_CHECKING:  # the interfaces name the cloud; nothing here imports it at run time
+    from ..particles import Particles
 
 
 @dataclass(frozen=True)
@@ -20,15 +29,15 @@ class CloudScale:
     """Length scales of the initial particle cloud, measured once at the first step.
 
     ``h_min`` is the smallest distance between two particles (alpha-1 keeps
-    it for the whole run, paper §2.1); ``spacing`` the mean nearest-neighbour
-    distance.
+    it for the whole run, paper §2.1); ``h_mean`` the mean nearest-neighbour
+    distance, the length every tolerance of the loop is a fraction of.
     """
 
     h_min: float
-    spacing: float
+    h_mean: float
 
     @classmethod
-    def of(cls, points):
+    def of(cls, points: np.ndarray) -> CloudScale:
         """Measure ``points (N, 2)``."""
         from scipy.spatial import cKDTree
 
@@ -49,14 +58,12 @@ class Shape:
     triangles: np.ndarray
 
     @property
-    def boundary_edges(self):
+    def boundary_edges(self) -> np.ndarray:
         """Edges ``(B, 2)`` used by exactly one triangle, oriented as in their triangle."""
-        from ..fem.loads import boundary_edges
-
         return boundary_edges(self.triangles)
 
     @property
-    def boundary_nodes(self):
+    def boundary_nodes(self) -> np.ndarray:
         """Sorted indices of particles on the boundary."""
         return np.unique(self.boundary_edges)
 
@@ -83,7 +90,7 @@ class StepMesh:
     element_state: np.ndarray
     boundary_nodes: np.ndarray
     scale: CloudScale
-    tool: object = None
+    tool: Any = None
 
 
 class BoundaryDetector(ABC):
@@ -96,7 +103,7 @@ class BoundaryDetector(ABC):
     """
 
     @abstractmethod
-    def detect(self, points, scale):
+    def detect(self, points: np.ndarray, scale: CloudScale) -> Shape:
         """Return the :class:`Shape` of the cloud ``points``."""
 
 
@@ -110,7 +117,7 @@ class Remesher(ABC):
     """
 
     @abstractmethod
-    def remesh(self, points, shape):
+    def remesh(self, points: np.ndarray, shape: Shape) -> np.ndarray:
         """Return the mesh triangles of ``shape``."""
 
 
@@ -127,23 +134,48 @@ class Refiner(ABC):
     """
 
     @abstractmethod
-    def refine(self, particles, mesh):
+    def refine(self, particles: Particles, mesh: StepMesh) -> Particles:
         """Return the new cloud (the driver counts inserted and relocated particles)."""
+
+
+@dataclass(frozen=True)
+class ContactReport:
+    """The converged contact of a step, as the history records it."""
+
+    tool_force: np.ndarray  # (2,) the force the workpiece exerts on the tool
+    n_active: int  # particles carrying a contact force
+    penetration: float  # largest penetration of a particle into the tool
 
 
 class ContactModel(ABC):
     """Contact between the workpiece's boundary particles and a rigid tool (inside step 4).
 
+    The model owns all of contact: which particles can touch the tool in a
+    step (the broad phase), the forces and their tangent, repeated solves
+    (e.g. augmented-Lagrangian updates), its share of the residual's
+    round-off floor, the penetration check and the force on the tool.
+
     Contract: :meth:`begin_step` receives the tool, the positions at the
     start of the step ``x_n (n, 2)`` of the solve's particles, the indices of
-    the candidate (boundary) particles among them, the particle ``spacing``
-    and the material's Young's ``modulus`` (the scales of gaps and stiffness); it
-    returns a :class:`ContactStep`, which the Newton solver queries for forces
-    and tangents. It must not modify its arguments.
+    the mesh's boundary particles among them, ``motion`` (the largest
+    displacement the step can impose or continue, a length), the initial
+    cloud's :class:`CloudScale` and the material's Young's ``modulus`` (the
+    scales of gaps and stiffness); it returns a :class:`ContactStep`, which
+    the Newton solver queries for forces and tangents. It must not modify
+    its arguments.
     """
 
     @abstractmethod
-    def begin_step(self, tool, x_n, candidates, *, spacing, modulus):
+    def begin_step(
+        self,
+        tool: Any,
+        x_n: np.ndarray,
+        boundary_nodes: np.ndarray,
+        *,
+        motion: float,
+        scale: CloudScale,
+        modulus: float,
+    ) -> ContactStep:
         """Return the :class:`ContactStep` for one (sub)step."""
 
 
@@ -151,21 +183,47 @@ class ContactStep(ABC):
     """Contact forces of one step as a function of the current positions."""
 
     @abstractmethod
-    def forces(self, x):
+    def forces(self, x: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]]:
         """``(f, (rows, cols, values))``: forces on the workpiece dofs ``(2n,)`` and ``df/dx`` triplets."""
 
-    def augmented(self, x):
+    def augmented(self, x: np.ndarray) -> ContactStep | None:
         """A new :class:`ContactStep` with updated multipliers, or ``None`` when satisfied.
 
         Called after Newton converged; penalty contact is always satisfied.
         """
         return None
 
-    def penetration(self, x):
-        """Largest penetration of a candidate into the tool at ``x``."""
+    def penetration(self, x: np.ndarray) -> float:
+        """Largest penetration of a particle into the tool at ``x``."""
         return 0.0
 
-    @property
-    def stiffness(self):
-        """Largest contact stiffness (force per length), which sets the round-off floor of the residual."""
+    def residual_floor(self, length: float) -> float:
+        """This contact's share of the residual's round-off floor for a body of size ``length`` (a force)."""
         return 0.0
+
+    def converge(self, solve: Callable[[ContactStep, Any], tuple[Any, np.ndarray]]) -> tuple[ContactStep, list]:
+        """Solve the step until the contact is satisfied; return the last contact and every round's result.
+
+        ``solve(contact, previous) -> (result, x)`` runs Newton with
+        ``contact``, starting from the previous round's result (``None`` in
+        the first round: the solver's own predictor), and returns its result
+        and the converged positions. Each round after the first follows
+        :meth:`augmented`.
+        """
+        contact, results = self, []
+        while True:
+            result, x = solve(contact, results[-1] if results else None)
+            results.append(result)
+            following = contact.augmented(x)
+            if following is None:
+                return contact, results
+            contact = following
+
+    def finish(self, x: np.ndarray) -> ContactReport:
+        """The converged contact at ``x``; raise :class:`~pfemkit.errors.StepFailed` if it is not acceptable."""
+        f = self.forces(x)[0].reshape(-1, 2)
+        return ContactReport(
+            tool_force=-f.sum(axis=0),
+            n_active=int(np.count_nonzero(np.any(f != 0.0, axis=1))),
+            penetration=self.penetration(x),
+        )

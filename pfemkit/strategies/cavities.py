@@ -15,7 +15,7 @@ enclosed) stays open.
 
 import numpy as np
 
-from ..mesh_quality import triangle_areas
+from ..mesh.topology import triangle_areas
 
 
 def enclosed_cavities(points, triangles, keep, *, max_area):

@@ -11,7 +11,7 @@ import logging
 
 import numpy as np
 
-from ..mesh_quality import triangle_areas
+from ..mesh.topology import triangle_areas
 from .base import Remesher
 
 log = logging.getLogger(__name__)

@@ -38,7 +38,7 @@ Safeguards (each a constructor option):
 
 * ``min_distance``: no insertion closer than ``min_distance * h`` to an
   existing or newly inserted particle, with ``h = sqrt(2 A_ref)`` the local
-  spacing (the leg of the right triangle of the reference area). The
+  element size (the leg of the right triangle of the reference area). The
   default 0.4 lets a right isosceles element that grew by 3 % take its
   Gauss point, which lies 0.47 h from its nearest corner;
 * ``tool_min_distance``: the same for the particles at the tool (default
@@ -50,9 +50,9 @@ Safeguards (each a constructor option):
 
 import numpy as np
 
-from ..mesh_quality import barycentric
+from ..mesh.quality import barycentric
+from ..options import boolean, finite_number, positive_integer
 from .base import Refiner
-from .options import finite_number, positive_integer
 
 
 def _fraction(name, value):
@@ -66,7 +66,7 @@ class GaussPointInsertion(Refiner):
     """Insert the Gauss point of every element grown beyond ``mu`` × its initial area (``gauss-point``).
 
     Options: ``mu`` (> 1, default 1.03 as in the paper), ``min_distance``
-    (fraction of the local spacing, default 0.4), ``max_particles``
+    (fraction of the local element size, default 0.4), ``max_particles``
     (default: no cap), ``at_tool`` (default false: also insert on the tool
     outline inside elements the tool pokes into) and ``tool_min_distance``
     (default 0.25).
@@ -76,8 +76,7 @@ class GaussPointInsertion(Refiner):
         self.mu = finite_number("mu", mu, gt=1.0)
         self.min_distance = _fraction("min_distance", min_distance)
         self.max_particles = None if max_particles is None else positive_integer("max_particles", max_particles)
-        if not isinstance(at_tool, bool):
-            raise ValueError(f"at_tool must be true or false, got {at_tool!r}")
+        boolean("at_tool", at_tool)
         self.at_tool = at_tool
         self.tool_min_distance = _fraction("tool_min_distance", tool_min_distance)
 
@@ -101,8 +100,8 @@ class GaussPointInsertion(Refiner):
         elements = np.flatnonzero(mesh.tool.intruded_elements(particles.x, mesh.triangles))
         corners = particles.x[mesh.triangles[elements]]
         near = mesh.tool.closest(corners.mean(axis=1))
-        spacing = np.sqrt(2.0 * particles.reference_area[mesh.triangles[elements]].mean(axis=1))
-        positions = near.point + 0.01 * spacing[:, None] * near.normal
+        size = np.sqrt(2.0 * particles.reference_area[mesh.triangles[elements]].mean(axis=1))
+        positions = near.point + 0.01 * size[:, None] * near.normal
         return elements, positions, _clipped_weights(corners, positions)
 
     def refine(self, particles, mesh):
@@ -119,7 +118,9 @@ class GaussPointInsertion(Refiner):
         weights = np.concatenate([w_grown, w_tool])
         tri = mesh.triangles[elements]
         reference = particles.reference_area[tri].mean(axis=1)
-        fraction = np.concatenate([np.full(len(grown), self.min_distance), np.full(len(tooled), self.tool_min_distance)])
+        fraction = np.concatenate(
+            [np.full(len(grown), self.min_distance), np.full(len(tooled), self.tool_min_distance)]
+        )
         clearance = fraction * np.sqrt(2.0 * reference)
         nearest, _ = cKDTree(particles.x).query(positions)
         accepted = []

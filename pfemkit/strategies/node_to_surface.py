@@ -7,7 +7,16 @@ outline and outward normal ``n``, the normal force is
 tributary length ``h``) and ``lambda`` the node's multiplier (zero for pure
 penalty). The augmented Lagrangian method repeats the step's Newton solve
 with ``lambda <- f_N`` until the largest penetration is below
-``penetration_tolerance * h`` or ``max_augmentations`` is reached.
+``penetration_tolerance * h`` or ``max_augmentations`` is reached
+(:meth:`ContactStep.converge`). ``h`` is the initial cloud's mean
+nearest-neighbour distance (:class:`~pfemkit.strategies.CloudScale`).
+
+Broad phase: a boundary particle is a candidate in a step unless it is
+farther from the tool than two ``h`` plus twice the largest motion the step
+can impose or continue, so the search in each Newton iteration covers the
+few particles near the tool. A converged step whose penetration exceeds
+``max_penetration * h`` fails (the loop then halves it): with the penalty
+method that means the penalty is too soft for the load.
 
 Friction (Coulomb coefficient ``friction``, default 0 as in the paper) is
 regularised: with ``s = (x - x_n) . t`` the slip in the step along the
@@ -21,10 +30,13 @@ The force tangent ``df/dx`` is exact for a particle on a face; at a vertex
 of the outline the change of normal is neglected.
 """
 
+from __future__ import annotations
+
 import numpy as np
 
-from .base import ContactModel, ContactStep
-from .options import finite_number, positive_integer
+from ..errors import StepFailed
+from ..options import finite_number, one_of, positive_integer
+from .base import CloudScale, ContactModel, ContactReport, ContactStep
 
 
 class NodeToSurface(ContactModel):
@@ -32,9 +44,11 @@ class NodeToSurface(ContactModel):
 
     Options: ``method`` (``"penalty"`` or ``"augmented-lagrangian"``),
     ``penalty`` (multiple of E, default 10), ``friction`` (default 0),
-    ``penetration_tolerance`` (fraction of the spacing, default 0.01),
-    ``max_augmentations`` (default 10), ``slip_regularization`` (fraction of
-    the spacing, default 1e-3).
+    ``penetration_tolerance`` (the augmented-Lagrangian target, a fraction
+    of ``h``, default 0.01), ``max_augmentations`` (default 10),
+    ``slip_regularization`` (fraction of ``h``, default 1e-3),
+    ``max_penetration`` (the largest penetration a converged step may keep,
+    a fraction of ``h``, default 0.25).
     """
 
     METHODS = ("penalty", "augmented-lagrangian")
@@ -48,19 +62,23 @@ class NodeToSurface(ContactModel):
         penetration_tolerance=0.01,
         max_augmentations=10,
         slip_regularization=1e-3,
+        max_penetration=0.25,
     ):
-        if method not in self.METHODS:
-            raise ValueError(f"method must be one of {', '.join(self.METHODS)}, got {method!r}")
-        self.method = method
+        self.method = one_of("method", method, self.METHODS)
         self.penalty = finite_number("penalty", penalty, gt=0.0)
         self.friction = finite_number("friction", friction, ge=0.0)
         self.penetration_tolerance = finite_number("penetration_tolerance", penetration_tolerance, gt=0.0)
         self.max_augmentations = positive_integer("max_augmentations", max_augmentations, allow_zero=True)
         self.slip_regularization = finite_number("slip_regularization", slip_regularization, gt=0.0)
+        self.max_penetration = finite_number("max_penetration", max_penetration, gt=0.0)
 
-    def begin_step(self, tool, x_n, candidates, *, spacing, modulus):
-        """The contact of one step for the particles ``candidates`` (indices into ``x_n``)."""
-        c = np.asarray(candidates, dtype=np.int64)
+    def begin_step(self, tool, x_n, boundary_nodes, *, motion, scale: CloudScale, modulus):
+        """The contact of one step for the boundary particles that can reach the tool in it."""
+        h = scale.h_mean
+        nodes = np.asarray(boundary_nodes, dtype=np.int64)
+        reach = 2.0 * h + 2.0 * motion
+        distance = tool.closest(x_n[nodes]).signed_distance if len(nodes) else np.zeros(0)
+        c = nodes[distance < reach]
         return _NodeToSurfaceStep(
             model=self,
             tool=tool,
@@ -68,15 +86,15 @@ class NodeToSurface(ContactModel):
             nodes=c,
             multipliers=np.zeros(len(c)),
             stiffness=self.penalty * modulus,
-            spacing=spacing,
+            length=h,
             round=0,
         )
 
 
 class _NodeToSurfaceStep(ContactStep):
-    def __init__(self, *, model, tool, x_n, nodes, multipliers, stiffness, spacing, round):
+    def __init__(self, *, model, tool, x_n, nodes, multipliers, stiffness, length, round):
         self.model, self.tool, self.x_n, self.nodes = model, tool, x_n, nodes
-        self.multipliers, self.k, self.spacing, self.round = multipliers, stiffness, spacing, round
+        self.multipliers, self.k, self.h, self.round = multipliers, stiffness, length, round
         self.n_dofs = 2 * len(x_n)
 
     def _normal_force(self, x):
@@ -100,7 +118,7 @@ class _NodeToSurfaceStep(ContactStep):
         if mu > 0.0:
             t = np.column_stack([-n[:, 1], n[:, 0]])
             slip = np.einsum("ni,ni->n", x[nodes] - self.x_n[nodes], t)
-            delta = self.model.slip_regularization * self.spacing
+            delta = self.model.slip_regularization * self.h
             root = np.sqrt(slip**2 + delta**2)
             phi = slip / root
             dphi = delta**2 / root**3
@@ -114,10 +132,21 @@ class _NodeToSurfaceStep(ContactStep):
         cols = np.tile(dofs, (1, 2)).ravel()
         return f, (rows, cols, jac.reshape(-1))
 
-    @property
-    def stiffness(self):
-        """The nodal penalty stiffness ``k``."""
-        return self.k
+    def residual_floor(self, length):
+        """Round-off in ``k x`` of the stiff penalty: the same 1e-5 margin as for the moduli."""
+        return 1e-5 * self.k * length
+
+    def finish(self, x) -> ContactReport:
+        """The force report at ``x``; :class:`StepFailed` if the penetration exceeds ``max_penetration * h``."""
+        report = super().finish(x)
+        limit = self.model.max_penetration * self.h
+        if report.penetration > limit:
+            deepest = x[np.argmin(self.tool.closest(x).signed_distance)]
+            raise StepFailed(
+                f"contact penetration {report.penetration:.3g} exceeds strategies.contact.max_penetration "
+                f"({limit:.3g}) at ({deepest[0]:.6g}, {deepest[1]:.6g})"
+            )
+        return report
 
     def penetration(self, x):
         """Largest penetration ``max(-d)`` of a candidate (0 if none penetrates)."""
@@ -130,7 +159,7 @@ class _NodeToSurfaceStep(ContactStep):
         m = self.model
         if m.method != "augmented-lagrangian" or self.round >= m.max_augmentations:
             return None
-        if self.penetration(x) <= m.penetration_tolerance * self.spacing:
+        if self.penetration(x) <= m.penetration_tolerance * self.h:
             return None
         _, fn = self._normal_force(x)
         return _NodeToSurfaceStep(
@@ -140,6 +169,6 @@ class _NodeToSurfaceStep(ContactStep):
             nodes=self.nodes,
             multipliers=np.maximum(fn, 0.0),
             stiffness=self.k,
-            spacing=self.spacing,
+            length=self.h,
             round=self.round + 1,
         )

@@ -31,9 +31,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-log = logging.getLogger(__name__)
+from ..errors import PfemkitError
+from .bench_report import PHASES, format_summary, summarize
 
-PHASES = ("detect", "remesh", "assemble", "constitutive", "linear_solve", "contact", "transfer", "refine", "output")
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -62,8 +63,12 @@ def _large(name, spacing, steps):
 
 
 SCENES = {
-    "apfem-coarse": BenchScene("apfem-coarse", "cutting_apfem_alpha1.toml", steps=40, notes="A-PFEM, alpha-1, 693 particles"),
-    "pfem-fine": BenchScene("pfem-fine", "cutting_pfem_fine_alpha1.toml", steps=20, notes="PFEM, alpha-1, 2109 particles"),
+    "apfem-coarse": BenchScene(
+        "apfem-coarse", "cutting_apfem_alpha1.toml", steps=40, notes="A-PFEM, alpha-1, 693 particles"
+    ),
+    "pfem-fine": BenchScene(
+        "pfem-fine", "cutting_pfem_fine_alpha1.toml", steps=20, notes="PFEM, alpha-1, 2109 particles"
+    ),
     "large-5k": _large("large-5k", 0.03, 5),
     "large-20k": _large("large-20k", 0.015, 4),
     "large-50k": _large("large-50k", 0.01, 3),
@@ -72,10 +77,23 @@ PRESETS = {"paper": ("apfem-coarse", "pfem-fine"), "large": ("large-5k", "large-
 PRESETS["all"] = PRESETS["paper"] + PRESETS["large"]
 
 
-def examples_dir():
-    """The ``examples/`` directory of the source checkout pfemkit runs from."""
-    here = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    return os.path.join(here, "examples")
+def examples_dir(directory=None):
+    """The ``examples/`` directory holding the bench scenes.
+
+    ``directory`` if given, else ``$PFEMKIT_EXAMPLES``, else ``./examples``, else
+    the source checkout's (an editable install); a :class:`PfemkitError`
+    naming what was tried when none holds the scenes.
+    """
+    checkout = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "examples")
+    tried = [directory] if directory else [os.environ.get("PFEMKIT_EXAMPLES"), "examples", checkout]
+    needed = SCENES["apfem-coarse"].example
+    for candidate in filter(None, tried):
+        if os.path.isfile(os.path.join(candidate, needed)):
+            return candidate
+    raise PfemkitError(
+        f"bench needs pfemkit's examples/ folder (with {needed}); tried {', '.join(filter(None, tried))}: "
+        "pass --examples DIR or set PFEMKIT_EXAMPLES"
+    )
 
 
 def _floor(points, matrix):
@@ -93,16 +111,16 @@ def _floor(points, matrix):
     return delaunay, time.perf_counter() - start
 
 
-def run_one(spec, steps=None):
+def run_one(spec, steps=None, examples=None):
     """Run one :class:`BenchScene` in this process; return its per-step records and peak memory."""
     import resource
 
-    from ..driver import simulate
+    from ..loop import simulate
     from ..scene import load_scene
     from ..timing import Probe
 
     n_steps = steps or spec.steps
-    path = os.path.join(examples_dir(), spec.example)
+    path = os.path.join(examples_dir(examples), spec.example)
     scene = load_scene(path, list(spec.overrides))
     records = []
     probe = Probe()
@@ -149,37 +167,8 @@ class _Done(Exception):
 
 
 def _child(args):
-    name, steps = args
-    return run_one(SCENES[name], steps)
-
-
-def summarize(result):
-    """Per-scene means over the measured steps (the first step, which meets the tool, included)."""
-    rows = result["steps"]
-    mean = lambda key: float(np.mean([r[key] for r in rows])) if rows else float("nan")  # noqa: E731
-    phases = {p: float(np.mean([r["phases"][p] for r in rows])) for p in PHASES} if rows else {}
-    step_time = mean("step_time")
-    phases["other"] = step_time - sum(phases.values())
-    # the first step meets the tool: its Newton struggles most, and more so on finer clouds
-    later = [r["step_time"] for r in rows[1:]]
-    return {
-        "scene": result["scene"],
-        "notes": result["notes"],
-        "n_particles": rows[-1]["n_particles"] if rows else 0,
-        "n_elements": rows[-1]["n_elements"] if rows else 0,
-        "steps": len(rows),
-        "step_time": step_time,
-        "step_time_after_first": float(np.mean(later)) if later else None,
-        "newton_per_step": mean("newton_iterations"),
-        "newton_failed_per_step": mean("newton_failed"),
-        "floor": mean("floor"),
-        "delaunay": mean("delaunay"),
-        "factor_solve": mean("factor_solve"),
-        "ratio": step_time / mean("floor") if rows else float("nan"),
-        "phases": phases,
-        "peak_memory_mb": result["peak_memory_mb"],
-        "error": result.get("error", ""),
-    }
+    name, steps, examples = args
+    return run_one(SCENES[name], steps, examples)
 
 
 def scaling_exponent(summaries, key="step_time"):
@@ -192,17 +181,21 @@ def scaling_exponent(summaries, key="step_time"):
     return float(np.polyfit(n, t, 1)[0])
 
 
-def bench(names, *, steps=None, json_path=None, report=print):
-    """Run the scenes ``names`` one process each; report a table per scene and return the summaries."""
+def bench(names, *, steps=None, json_path=None, report=print, examples=None):
+    """Run the scenes ``names`` one process each; report a table per scene and return the summaries.
+
+    ``examples`` is the folder of the example scenes (see :func:`examples_dir`).
+    """
     from ..fem.linear import solver_name
 
+    examples = examples_dir(examples)  # before any work: a missing folder fails at once
     ctx = multiprocessing.get_context("spawn")
     summaries = []
     for name in names:
         report(f"pfemkit bench: {name} ({SCENES[name].notes}) ...")
         with ctx.Pool(1, maxtasksperchild=1) as pool:
             try:
-                result = pool.apply(_child, ((name, steps),))
+                result = pool.apply(_child, ((name, steps, examples),))
             except Exception as exc:  # a scene that fails is a row, not the end of the benchmark
                 result = {"scene": name, "notes": SCENES[name].notes, "steps": [], "peak_memory_mb": 0.0}
                 result["error"] = f"{type(exc).__name__}: {exc}"
@@ -245,55 +238,3 @@ def machine():
         "processor": platform.processor() or platform.machine(),
         "system": platform.platform(),
     }
-
-
-def format_summary(s):
-    """A scene's table as text."""
-    if s["error"]:
-        return f"  {s['scene']}: FAILED: {s['error']}"
-    ms = lambda v: f"{1e3 * v:9.1f}"  # noqa: E731
-    lines = [
-        f"  {s['scene']}: {s['n_particles']} particles, {s['n_elements']} elements, {s['steps']} steps, "
-        f"{s['newton_per_step']:.1f} Newton iterations per step ({s['newton_failed_per_step']:.1f} of them in "
-        f"attempts cut back), peak memory {s['peak_memory_mb']:.0f} MB",
-        "    phase            ms/step",
-    ]
-    for p, v in s["phases"].items():
-        lines.append(f"    {p:<14}{ms(v)}")
-    lines += [
-        f"    {'step':<14}{ms(s['step_time'])}",
-        f"    {'floor':<14}{ms(s['floor'])}   (Delaunay {1e3 * s['delaunay']:.1f} ms + "
-        f"{s['newton_per_step']:.1f} x factorise-and-solve {1e3 * s['factor_solve']:.1f} ms)",
-        f"    step / floor  {s['ratio']:9.2f}",
-    ]
-    return "\n".join(lines)
-
-
-def markdown_table(document):
-    """The benchmark document as two Markdown tables (totals, then the phases in ms per step)."""
-    scenes = [s for s in document["scenes"] if not s["error"]]
-    head = "| scene | particles | steps | Newton its/step (cut back) | step (ms) | floor (ms) | step / floor | peak memory (MB) |"
-    lines = [head, "|---|---|---|---|---|---|---|---|"]
-    for s in scenes:
-        lines.append(
-            f"| {s['scene']} | {s['n_particles']} | {s['steps']} | {s['newton_per_step']:.1f} "
-            f"({s['newton_failed_per_step']:.1f}) | {1e3 * s['step_time']:.0f} | {1e3 * s['floor']:.0f} | "
-            f"{s['ratio']:.2f} | {s['peak_memory_mb']:.0f} |"
-        )
-    phases = list(scenes[0]["phases"]) if scenes else []
-    lines += ["", "| ms per step | " + " | ".join(s["scene"] for s in scenes) + " |"]
-    lines.append("|---|" + "---|" * len(scenes))
-    for p in phases:
-        lines.append(f"| {p} | " + " | ".join(f"{1e3 * s['phases'][p]:.1f}" for s in scenes) + " |")
-    lines.append("| Delaunay (floor) | " + " | ".join(f"{1e3 * s['delaunay']:.1f}" for s in scenes) + " |")
-    lines.append(
-        "| factorise + solve (floor, each) | " + " | ".join(f"{1e3 * s['factor_solve']:.1f}" for s in scenes) + " |"
-    )
-    if document.get("scaling_exponent") is not None:
-        lines += [
-            "",
-            f"Over the large family, step time ~ N^{document['scaling_exponent']:.2f} over all steps and "
-            f"N^{document['scaling_exponent_after_first_step']:.2f} without the first step. "
-            f"Solver: {document['linear_solver']}.",
-        ]
-    return "\n".join(lines)

@@ -31,24 +31,23 @@ class Window:
     end: float
 
 
-def variant_of(source):
-    """``("A-PFEM" | "PFEM" | "FEM", boundary detector name)`` of a scene source dict.
+def variant_of(strategies):
+    """``("A-PFEM" | "PFEM" | "FEM", boundary detector name)`` of a run's strategies.
+
+    ``strategies`` maps strategy keys to :class:`~pfemkit.plugins.PartSpec`
+    (a scene's ``strategies``, or :attr:`RunRecord.parts`).
 
     A run with one of pfemkit's extensions of the paper (the refiner's
     ``at_tool``, the alpha shape's ``fill_cavities``) is ``"A-PFEM, extended"``
     or ``"PFEM, extended"``: the paper's claims are checked on its own method only.
     """
-    strategies = source.get("strategies", {})
-    boundary = strategies.get("boundary")
-    refine = strategies.get("refine")
-    name = lambda spec: spec if isinstance(spec, str) else (spec or {}).get("kind")  # noqa: E731
-    option = lambda spec, key: False if isinstance(spec, str) else bool((spec or {}).get(key))  # noqa: E731
+    boundary, refine = strategies.get("boundary"), strategies.get("refine")
     if boundary is None:
         return "FEM", "-"
-    variant = "A-PFEM" if name(refine) == "gauss-point" else "PFEM"
-    if option(refine, "at_tool") or option(boundary, "fill_cavities"):
+    variant = "A-PFEM" if refine is not None and refine.name == "gauss-point" else "PFEM"
+    if (refine is not None and refine.option("at_tool")) or boundary.option("fill_cavities"):
         variant += ", extended"
-    return variant, name(boundary)
+    return variant, boundary.name
 
 
 def steady_window(history, share=0.5):
@@ -60,7 +59,7 @@ def steady_window(history, share=0.5):
     return Window(contact + (1.0 - share) * (float(t[-1]) - contact), float(t[-1]))
 
 
-def mean_spacing(frame):
+def mean_edge_length(frame):
     """Mean edge length of a frame's mesh."""
     p = frame.points[frame.triangles]
     return float(np.mean(np.linalg.norm(p - np.roll(p, -1, axis=1), axis=2)))
@@ -83,11 +82,11 @@ def metrics(run):
     """The comparison table's row for one run."""
     h = run.history
     first, last = run.frame(0), run.frame(-1)
-    spacing = mean_spacing(first)
+    spacing = mean_edge_length(first)
     tool = run.tool_outline()
     window = steady_window(h)
     steady = (h["time"] >= window.start) & (h["time"] <= window.end)
-    variant, boundary = variant_of(run.source)
+    variant, boundary = variant_of(run.parts)
     holes = np.asarray(h["spurious_holes"], dtype=int)  # every step's end mesh, as the driver counted them
     volume0 = float(h["volume"][0])
     return {
@@ -169,8 +168,8 @@ def write_table(rows, out):
 
 def run_scenes(paths, out, *, rerun=False, progress_factory=None):
     """Run every scene into ``out/<name>`` (or reuse a finished run with the same scene hash)."""
-    from ..driver import simulate
     from ..io.records import scene_hash
+    from ..loop import simulate
     from ..scene import load_scene
 
     records = []
@@ -182,7 +181,8 @@ def run_scenes(paths, out, *, rerun=False, progress_factory=None):
             with open(summary, encoding="utf-8") as fh:
                 old = json.load(fh)
             finished = old.get("converged") or str(old.get("message", "")).startswith("step ")  # solver stop
-            if old.get("scene_hash") == scene_hash(scene) and finished and _history_has(target, "spurious_holes"):
+            current = old.get("scene_hash") == scene_hash(scene) and "parts" in old  # older runs lack the parts
+            if current and finished and _history_has(target, "spurious_holes"):
                 log.info("reusing the finished run of %s in %s", scene.name, target)
                 records.append(RunRecord.read(target))
                 continue

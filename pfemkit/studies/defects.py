@@ -23,7 +23,8 @@ All functions take current positions ``points (N, 2)`` and counter-clockwise
 
 import numpy as np
 
-from ..mesh_quality import Holes, boundary_loops, interior_angles, loop_area, spurious_holes
+from ..mesh.quality import Holes, interior_angles, spurious_holes
+from ..mesh.topology import boundary_loops, loop_area
 
 __all__ = ["Holes", "boundary_loops", "loop_area", "poor_element_share", "roughness", "spurious_holes"]
 

@@ -23,21 +23,30 @@ class Frame:
 
 @dataclass(frozen=True)
 class RunRecord:
-    """``history.csv``, ``summary.json``, ``scene.json`` and the VTK series of one run."""
+    """``history.csv``, ``summary.json`` and the VTK series of one run (what it used: :attr:`parts`)."""
 
     directory: str
     history: History
     summary: dict
-    source: dict
 
     @classmethod
     def read(cls, directory):
         """Load the run in ``directory``."""
         with open(os.path.join(directory, "summary.json"), encoding="utf-8") as fh:
             summary = json.load(fh)
-        with open(os.path.join(directory, "scene.json"), encoding="utf-8") as fh:
-            source = json.load(fh)
-        return cls(directory, History.read_csv(os.path.join(directory, "history.csv")), summary, source)
+        return cls(directory, History.read_csv(os.path.join(directory, "history.csv")), summary)
+
+    @property
+    def parts(self):
+        """``{strategy key: PartSpec}`` of the strategies the run used, from its summary."""
+        from ..plugins import PartSpec
+
+        recorded = self.summary.get("parts", {})
+        return {
+            key: PartSpec(key, d["name"], d.get("options", {}), key, d.get("distribution", ""))
+            for key, d in recorded.items()
+            if key not in ("material", "formulation")
+        }
 
     @property
     def name(self):

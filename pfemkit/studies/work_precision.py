@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..mesh_quality import barycentric
+from ..mesh.quality import barycentric
 
 log = logging.getLogger(__name__)
 
@@ -45,7 +45,10 @@ def family(scene_path, key, values, variants):
     """
     from ..scene import load_scene
 
-    base = load_scene(scene_path).source
+    scene = load_scene(scene_path)
+    base = scene.source  # the input the members are derived from
+    current = scene.strategies.get("refine")
+    current_kind = current.name if current is not None else None
     runs = []
     for variant in variants:
         if variant not in VARIANTS:
@@ -55,8 +58,6 @@ def family(scene_path, key, values, variants):
         for value in values:
             data = json.loads(json.dumps(base))
             strategies = data.setdefault("strategies", {})
-            current = strategies.get("refine")
-            current_kind = current if isinstance(current, str) else (current or {}).get("kind")
             if current_kind != VARIANTS[variant]:
                 strategies["refine"] = VARIANTS[variant]
             node = data
@@ -93,8 +94,8 @@ def run_member(source, directory):
 
     Executed on a Dask worker: it only takes and returns plain data.
     """
-    from ..driver import simulate
     from ..io.records import scene_hash
+    from ..loop import simulate
     from ..scene import load_scene
     from .compare import steady_window
     from .runs import RunRecord

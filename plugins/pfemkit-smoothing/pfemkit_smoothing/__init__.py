@@ -13,9 +13,10 @@ state gradient. That is the usual price of smoothing in PFEM and why the
 default weight is small.
 """
 
-import math
-
 import numpy as np
+
+from pfemkit.mesh.topology import signed_areas
+from pfemkit.options import finite_number, positive_integer
 from pfemkit.strategies import Refiner
 
 __version__ = "0.1.0"
@@ -28,12 +29,6 @@ def _neighbours(triangles, n):
     return both[:, 0], both[:, 1], np.bincount(both[:, 0], minlength=n)
 
 
-def _signed_areas(x, triangles):
-    p = x[triangles]
-    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
-    return 0.5 * (e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
-
-
 class LaplacianSmoothing(Refiner):
     """Move interior particles toward their neighbours' centroid (``laplacian-smoothing``).
 
@@ -41,12 +36,10 @@ class LaplacianSmoothing(Refiner):
     """
 
     def __init__(self, *, weight=0.2, iterations=1):
-        if isinstance(weight, bool) or not isinstance(weight, (int, float)) or not math.isfinite(weight):
-            raise ValueError(f"weight must be a number in (0, 1], got {weight!r}")
-        if not 0.0 < weight <= 1.0:
+        weight = finite_number("weight", weight, gt=0.0)
+        if weight > 1.0:
             raise ValueError(f"weight must be in (0, 1], got {weight!r}")
-        if isinstance(iterations, bool) or not isinstance(iterations, int) or iterations < 1:
-            raise ValueError(f"iterations must be a positive integer, got {iterations!r}")
+        iterations = positive_integer("iterations", iterations)
         self.weight = float(weight)
         self.iterations = iterations
 
@@ -61,7 +54,7 @@ class LaplacianSmoothing(Refiner):
         movable[mesh.boundary_nodes] = False
         src, dst, degree = _neighbours(tri, n)
         x = particles.x.copy()
-        floor = 0.1 * np.abs(_signed_areas(particles.x, tri)).min()
+        floor = 0.1 * np.abs(signed_areas(particles.x, tri)).min()
         for _ in range(self.iterations):
             total = np.zeros_like(x)
             np.add.at(total, src, x[dst])
@@ -70,7 +63,7 @@ class LaplacianSmoothing(Refiner):
             for _attempt in range(8):
                 trial = x.copy()
                 trial[movable] = (1.0 - w) * x[movable] + w * mean[movable]
-                if _signed_areas(trial, tri).min() > floor:
+                if signed_areas(trial, tri).min() > floor:
                     x = trial
                     break
                 w *= 0.5

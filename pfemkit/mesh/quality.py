@@ -4,15 +4,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .topology import boundary_loops, loop_area
+
 HOLE_MIN_AREA = 0.05
 """A hole loop counts as a spurious hole above this area, in units of the cloud spacing squared."""
-
-
-def triangle_areas(points, triangles):
-    """Unsigned areas ``(M,)`` of the triangles."""
-    p = points[triangles]
-    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
-    return 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
 
 
 def interior_angles(points, triangles):
@@ -46,39 +41,6 @@ def barycentric(corners, points):
         l1 = np.where(det != 0, (d[:, 0] * e2[:, 1] - d[:, 1] * e2[:, 0]) / det, np.nan)
         l2 = np.where(det != 0, (e1[:, 0] * d[:, 1] - e1[:, 1] * d[:, 0]) / det, np.nan)
     return np.column_stack([1.0 - l1 - l2, l1, l2])
-
-
-def boundary_loops(triangles):
-    """Closed boundary loops as arrays of particle indices (the first not repeated)."""
-    from .fem.loads import boundary_edges
-
-    edges = boundary_edges(triangles)
-    outgoing = {}
-    for k, (a, _) in enumerate(edges.tolist()):
-        outgoing.setdefault(a, []).append(k)
-    used = np.zeros(len(edges), dtype=bool)
-    loops = []
-    for start in range(len(edges)):
-        if used[start]:
-            continue
-        loop, k = [], start
-        while not used[k]:
-            used[k] = True
-            a, b = edges[k]
-            loop.append(a)
-            nxt = [j for j in outgoing.get(b, []) if not used[j]]
-            if not nxt:
-                break
-            k = nxt[0]  # at a vertex shared by two loops either continuation closes a loop
-        loops.append(np.asarray(loop, dtype=np.int64))
-    return loops
-
-
-def loop_area(points, loop):
-    """Signed area of a loop (positive counter-clockwise)."""
-    p = points[loop]
-    q = np.roll(p, -1, axis=0)
-    return 0.5 * float(np.sum(p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]))
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .fem.loads import boundary_edges, dead_traction, edges_within
+from ..fem.loads import dead_traction, edges_within
+from ..mesh.topology import boundary_edges
 
 
 @dataclass(frozen=True)

@@ -5,25 +5,18 @@ an outcome (a dataclass with ``particles``, ``iterations``, ``residuals``,
 ``augmentations``, ``areas_start`` and ``times``) or raises
 :class:`StepFailed`. A failure is anything the solve reports: Newton not
 converging within its limit, a NaN or Inf residual, no step length keeping
-every element uninverted, a contact penetration beyond
-``solver.max_penetration``.
+every element uninverted, a contact the contact model refuses (e.g. a
+penetration beyond its ``max_penetration``).
 """
 
 import logging
 import time as clock
 from dataclasses import replace
 
-from .timing import PhaseTimer
+from ..errors import StepFailed
+from ..timing import PhaseTimer
 
 log = logging.getLogger(__name__)
-
-
-class StepFailed(Exception):
-    """A (sub)step could not be solved; ``iterations`` counts the Newton iterations it spent."""
-
-    def __init__(self, message, iterations=0):
-        super().__init__(message)
-        self.iterations = iterations
 
 
 def advance(solve, particles, triangles, t0, t1, options):

@@ -9,21 +9,10 @@ import logging
 
 import numpy as np
 
-from .geometry import signed_area, subdivide_polygon
+from ..geometry import subdivide_polygon
+from .topology import orient_ccw, polygon_area
 
 log = logging.getLogger(__name__)
-
-
-def orient_ccw(points, triangles):
-    """Return ``triangles`` with every element counter-clockwise."""
-    p = points[triangles]
-    area2 = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 2, 0] - p[:, 0, 0]) * (
-        p[:, 1, 1] - p[:, 0, 1]
-    )
-    t = triangles.copy()
-    flip = area2 < 0
-    t[flip, 1], t[flip, 2] = triangles[flip, 2], triangles[flip, 1]
-    return t
 
 
 def polygon_mesh(vertices, spacing, min_angle=30.0):
@@ -35,7 +24,7 @@ def polygon_mesh(vertices, spacing, min_angle=30.0):
     import triangle
 
     v = np.asarray(vertices, dtype=float)
-    if signed_area(v) < 0:
+    if polygon_area(v) < 0:
         v = v[::-1]
     boundary = subdivide_polygon(v, spacing)
     n = len(boundary)
@@ -61,7 +50,7 @@ def structured_mesh(corners, nx, ny):
     much less, which would hide the locking the benchmark is meant to show).
     """
     c = np.asarray(corners, dtype=float)
-    if signed_area(c) < 0:
+    if polygon_area(c) < 0:
         c = c[[0, 3, 2, 1]]
     s, t = np.meshgrid(np.linspace(0, 1, nx + 1), np.linspace(0, 1, ny + 1), indexing="ij")
     s, t = s.ravel(), t.ravel()

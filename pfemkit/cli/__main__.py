@@ -1,0 +1,7 @@
+"""``python -m pfemkit.cli``, the same as ``pfemkit``."""
+
+import sys
+
+from . import main
+
+sys.exit(main())

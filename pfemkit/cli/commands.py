@@ -1,0 +1,165 @@
+"""The sub-commands of ``pfemkit``: each takes the parsed arguments and returns the exit code."""
+
+import math
+import os
+import sys
+
+from .. import __version__
+from ..errors import PfemkitError
+from .progress import ProgressBar, configure_logging, remove_handlers
+
+
+def _run(args):
+    from ..io.records import prepare_output
+    from ..loop import simulate
+    from ..scene import load_scene
+
+    scene = load_scene(args.scene, args.set)
+    if args.resume:
+        from ..io.checkpoint import load_checkpoint
+
+        if not os.path.isdir(args.out):
+            raise PfemkitError(f"cannot resume: output directory {args.out} does not exist")
+        load_checkpoint(args.out)  # refuse before the log of the earlier run is touched
+    out = prepare_output(args.out, args.overwrite or args.resume)
+    handlers = configure_logging(out, args.verbose, append=args.resume)
+    try:
+        print(
+            f"pfemkit {__version__}: scene '{scene.name}', {len(scene.domain.points)} particles, "
+            f"{len(scene.domain.triangles)} elements, {scene.time.steps} steps -> {out}"
+            + (" (resuming)" if args.resume else ""),
+            file=sys.stderr,
+        )
+        result = simulate(
+            scene, out, overwrite=True, resume=args.resume, progress=None if args.quiet else ProgressBar()
+        )
+    finally:
+        remove_handlers(handlers)
+    if not result.converged:
+        print(f"pfemkit: solver stopped: {result.message}; results up to then are in {out}", file=sys.stderr)
+        return 3
+    print(f"pfemkit: done in {result.wall_time:.1f} s; results in {out}", file=sys.stderr)
+    return 0
+
+
+def _validate(args):
+    from ..scene import load_scene
+
+    scene = load_scene(args.scene, args.set)
+    print(
+        f"scene '{scene.name}' is valid: {scene.material.name} material, {scene.formulation.name} formulation, "
+        f"{len(scene.domain.points)} particles, {len(scene.domain.triangles)} elements, "
+        f"{len(scene.boundaries)} boundaries, {scene.time.steps} steps"
+    )
+    if scene.strategy_names:
+        print("strategies: " + ", ".join(f"{k} = {v}" for k, v in scene.strategy_names.items()))
+    if scene.tool is not None:
+        low = scene.tool.lowest_point
+        print(f"tool: {len(scene.tool.vertices)} vertices, lowest point at [{low[0]:g}, {low[1]:g}]")
+    return 0
+
+
+def _plugins(args):
+    from ..plugins import PluginError, all_registries
+
+    failures = 0
+    for registry in all_registries():
+        print(f"{registry.kind}s ({registry.group}):")
+        for entry in registry.entries():
+            status = ""
+            if args.check:
+                try:
+                    registry.load(entry.name)
+                    status = "  ok"
+                except PluginError as exc:
+                    status, failures = f"  BROKEN: {exc}", failures + 1
+            print(f"  {entry.name:<22} {entry.distribution:<22} {entry.target}{status}")
+    return 2 if failures else 0
+
+
+def _compare(args):
+    from ..studies.compare import compare
+
+    try:
+        steps = [int(v) for v in args.steps.split(",") if v.strip()]
+    except ValueError:
+        raise PfemkitError(f"--steps must be comma-separated step numbers, got {args.steps!r}") from None
+    os.makedirs(args.out, exist_ok=True)
+    handlers = configure_logging(args.out, False)
+
+    def progress_factory(name):
+        print(f"pfemkit compare: running {name}", file=sys.stderr)
+        return None if args.quiet else ProgressBar()
+
+    try:
+        rows, checked = compare(args.scenes, args.out, rerun=args.rerun, picture_steps=steps,
+                                progress_factory=progress_factory)  # fmt: skip
+    finally:
+        remove_handlers(handlers)
+    with open(os.path.join(args.out, "comparison.md"), encoding="utf-8") as fh:
+        print(fh.read())
+    return 0
+
+
+def _study(args):
+    from ..studies.work_precision import study
+
+    key, sep, text = args.vary.partition("=")
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        values = []
+    if not sep or not key.strip() or len(values) < 2 or not all(math.isfinite(v) for v in values):
+        raise PfemkitError(f"--vary must be KEY=V1,V2,... with at least two finite numbers, got {args.vary!r}")
+    variants = [v.strip() for v in args.variants.split(",") if v.strip()]
+    os.makedirs(args.out, exist_ok=True)
+    handlers = configure_logging(args.out, True)
+    try:
+        rows, ref = study(args.scene, key.strip(), values, variants, args.out, scheduler=args.scheduler,
+                          workers=args.workers)  # fmt: skip
+    finally:
+        remove_handlers(handlers)
+    failed = [r for r in rows if not r.get("converged")]
+    for r in rows:
+        print(
+            f"{r['variant']:>6} {key}={r['value']:<8g} particles={r.get('n_particles', '-')!s:>6} "
+            f"wall={r.get('wall_time', float('nan')):8.1f}s Fc={r.get('cutting_force', float('nan')):8.2f} "
+            f"err_F={r.get('force_error', float('nan')):.3g} err_sxx={r.get('sigma_error', float('nan')):.3g}"
+            + ("" if r.get("converged") else f"  FAILED: {r.get('message')}")
+        )
+    print(f"study.csv and work_precision.png in {args.out}" + (f"; {len(failed)} runs failed" if failed else ""))
+    return 0
+
+
+def _bench(args):
+    from ..studies.bench import PRESETS, SCENES, bench
+
+    names = []
+    for item in args.scenes:
+        if item in PRESETS:
+            names += [n for n in PRESETS[item] if n not in names]
+        elif item in SCENES:
+            names.append(item)
+        else:
+            raise PfemkitError(f"unknown bench scene {item!r}; choose from {', '.join(list(PRESETS) + list(SCENES))}")
+    if args.steps is not None and args.steps < 1:
+        raise PfemkitError(f"--steps must be positive, got {args.steps}")
+    from ..io.atomic import write_text
+    from ..studies.bench_report import markdown_table
+
+    report = lambda line: print(line, flush=True)
+    document = bench(names, steps=args.steps, json_path=args.json, report=report, examples=args.examples)
+    table = os.path.splitext(args.json)[0] + ".md"
+    write_text(table, markdown_table(document) + "\n")
+    print(f"figures in {args.json} and {table}")
+    return 0
+
+
+COMMANDS = {
+    "run": _run,
+    "validate": _validate,
+    "plugins": _plugins,
+    "compare": _compare,
+    "study": _study,
+    "bench": _bench,
+}

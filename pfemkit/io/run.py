@@ -1,0 +1,150 @@
+"""A run's output folder as one object: history, VTK series, checkpoints, resume and the summary.
+
+:class:`RunOutput` is a context manager around the time loop. Entering it
+prepares the folder (refusing a non-empty one unless overwriting or
+resuming), writes ``scene.json`` and, on resume, restores the state of the
+last completed step from ``checkpoint.npz``. :meth:`RunOutput.record` adds
+one completed step (the VTK frame on output steps, the ``history.csv`` row,
+the checkpoint); leaving it writes ``summary.json``, whatever ended the run.
+Without a folder (``out=None``) it only keeps the history in memory.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import time as clock
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import PfemkitError
+from ..particles import Particles
+from .atomic import write_text
+from .checkpoint import FILENAME as CHECKPOINT
+from .checkpoint import Checkpoint, load_checkpoint, save_checkpoint
+from .history import History, HistoryWriter
+from .records import prepare_output, resume_hash, write_summary
+from .series import OutputSeries
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class RunState:
+    """What the loop carries from one step to the next (and a checkpoint holds)."""
+
+    particles: Particles
+    triangles: np.ndarray
+    stress: np.ndarray
+
+
+class RunOutput:
+    """Context manager for the output of one run of ``scene`` into ``out`` (or nowhere, for ``None``)."""
+
+    def __init__(self, scene, out=None, *, overwrite: bool = False, resume: bool = False):
+        if resume and out is None:
+            raise PfemkitError("resume needs an output directory")
+        self.scene = scene
+        self.out = prepare_output(out, overwrite or resume)
+        self.resume = resume
+        self.history = History()
+        self.first_step, self.earlier_wall = 1, 0.0
+        self.converged, self.message = True, "completed"
+        self.series = OutputSeries(self.out, scene) if (self.out and scene.output.vtk) else None
+        self._writer = HistoryWriter(os.path.join(self.out, "history.csv"), self.history) if self.out else None
+        self._start = clock.perf_counter()
+        self.state: RunState | None = None
+
+    def __enter__(self) -> RunOutput:
+        return self
+
+    def begin(self, initial: RunState) -> RunState:
+        """The state to start from: ``initial``, or the checkpoint's on resume."""
+        scene, out = self.scene, self.out
+        if self.resume:
+            saved = load_checkpoint(out)
+            if saved.scene_hash != resume_hash(scene):
+                raise PfemkitError(
+                    f"cannot resume in {out}: the scene differs from the checkpoint's beyond [solver] and [output]"
+                )
+            initial = RunState(saved.particles, saved.triangles, saved.stress)
+            self.history.columns, self.history.rows = saved.history.columns, saved.history.rows
+            self.first_step, self.earlier_wall = saved.step + 1, saved.wall_time
+            if self.series:
+                self.series.restore(saved.series)
+            log.info("resuming after step %d of %d", saved.step, scene.time.steps)
+        elif out and os.path.exists(os.path.join(out, CHECKPOINT)):
+            os.unlink(os.path.join(out, CHECKPOINT))  # an overwritten run's: never resume into it
+        self.state = initial  # from here on, the summary reports this run
+        if out:  # the validated input beside the results: a run can be reproduced and recognised
+            text = json.dumps(scene.source, indent=2, sort_keys=True, default=str) + "\n"
+            write_text(os.path.join(out, "scene.json"), text)
+            if not self.resume:
+                self._checkpoint(0, 0.0)  # so that even a run stopped in its first step can be resumed
+        return self.state
+
+    @property
+    def wall_time(self) -> float:
+        """Seconds of this run so far, resumed parts included."""
+        return self.earlier_wall + clock.perf_counter() - self._start
+
+    def write_frame(self, step: int, t: float, state: RunState, outcome, n_inserted: int) -> float:
+        """Write the VTK frame of ``step`` if it is an output step; return the seconds it took."""
+        start = clock.perf_counter()
+        every, steps = self.scene.output.every, self.scene.time.steps
+        if self.series and (step % every == 0 or step == steps):
+            self.series.write(step, t, state.particles, state.triangles, outcome, n_inserted)
+        return clock.perf_counter() - start
+
+    def record(self, step: int, state: RunState, row: dict, step_start: float) -> dict:
+        """Add the completed ``step``: its history ``row`` (wall times filled in here) and the checkpoint."""
+        now = clock.perf_counter()
+        row["step_wall_time"], row["wall_time"] = now - step_start, self.earlier_wall + now - self._start
+        self.state = state
+        self.history.append(row)
+        if self._writer:
+            self._writer.flush()
+            self._checkpoint(step, row["wall_time"])
+        return row
+
+    def stop(self, message: str) -> None:
+        """End the run early (a failed step): the message goes to the log and the summary."""
+        self.converged, self.message = False, message
+        log.error(message)
+
+    def _checkpoint(self, step: int, wall_time: float) -> None:
+        state = self.state
+        saved = Checkpoint(
+            step=step,
+            scene_hash=resume_hash(self.scene),
+            particles=state.particles,
+            triangles=state.triangles,
+            stress=state.stress,
+            history=self.history,
+            series=self.series.state() if self.series else {},
+            wall_time=wall_time,
+        )
+        save_checkpoint(self.out, saved)
+
+    def __exit__(self, kind, exc, traceback) -> bool:
+        if exc is not None:  # interrupted or crashed: say so in the summary, keep the files
+            self.converged = False
+            if isinstance(exc, KeyboardInterrupt):
+                self.message = f"interrupted ({exc})" if str(exc) else "interrupted"
+            else:
+                self.message = f"aborted: {type(exc).__name__}: {exc}"
+        if self.out and self.state is not None:
+            s = self.state
+            write_summary(
+                self.out,
+                self.scene,
+                self.history,
+                s.particles,
+                s.triangles,
+                self.converged,
+                self.message,
+                self.wall_time,
+            )
+        return False

@@ -1,0 +1,83 @@
+"""Steps 1-3 of the loop: detect the boundary, remesh, drop the paper's bad elements."""
+
+from __future__ import annotations
+
+import logging
+import time as clock
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import PfemkitError, StepFailed
+from ..particles import Particles
+from ..timing import probe_points
+from .parts import Parts
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class RemeshResult:
+    """The mesh of one step: triangles over the cloud, and what building it removed."""
+
+    triangles: np.ndarray
+    n_dropped: int = 0  # bad elements at the tool (paper §2.2)
+    n_detached: int = 0  # elements of pieces with no prescribed particle
+    times: dict = field(default_factory=dict)
+
+
+def build_mesh(parts: Parts, particles: Particles) -> RemeshResult:
+    """The step's mesh over ``particles``: detect, remesh, drop bad elements and detached pieces.
+
+    Without a boundary detector the initial mesh is kept (a plain
+    updated-Lagrangian run).
+    """
+    if parts.boundary is None:
+        return RemeshResult(parts.scene.domain.triangles)
+    x = particles.x
+    probe_points(x)
+    t0 = clock.perf_counter()
+    shape = parts.boundary.detect(x, parts.scale)
+    t1 = clock.perf_counter()
+    triangles = np.asarray(parts.remesh.remesh(x, shape), dtype=np.int64).reshape(-1, 3)
+    if len(triangles) and (triangles.min() < 0 or triangles.max() >= len(particles)):
+        label = parts.scene.strategies["remesh"].label
+        raise PfemkitError(f"remesher {label} returned node indices outside the particle cloud")
+    n_dropped = 0
+    if parts.tool is not None and len(triangles):
+        bad = parts.tool.overlapping_elements(x, triangles, parts.on_tool_tolerance)
+        n_dropped = int(bad.sum())
+        triangles = triangles[~bad]
+    triangles, n_detached = anchored(parts, triangles, len(particles))
+    t2 = clock.perf_counter()
+    if len(triangles) == 0:
+        raise StepFailed("the boundary detection left no element")
+    return RemeshResult(triangles, n_dropped, n_detached, {"detect": t1 - t0, "remesh": t2 - t1})
+
+
+def anchored(parts: Parts, triangles: np.ndarray, n: int) -> tuple[np.ndarray, int]:
+    """The mesh's connected pieces that hold a prescribed particle, and the number of elements left out.
+
+    A piece the detection cut loose from every Dirichlet boundary (a chip
+    fragment) has rigid-body modes and would make the tangent singular.
+    Its particles become free for the step instead: kept, counted, not solved.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    if len(triangles) == 0 or not parts.anchors.size:
+        return triangles, 0
+    rows = triangles[:, [0, 1, 2]].ravel()
+    cols = triangles[:, [1, 2, 0]].ravel()
+    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
+    _, label = connected_components(graph, directed=False)
+    held = np.zeros(label.max() + 1, dtype=bool)
+    anchors = parts.anchors[parts.anchors < n]
+    used = np.zeros(n, dtype=bool)
+    used[triangles] = True
+    held[label[anchors[used[anchors]]]] = True
+    keep = held[label[triangles[:, 0]]]
+    n_detached = int((~keep).sum())
+    if n_detached:
+        log.warning("%d elements detached from every prescribed boundary; their particles are free", n_detached)
+    return triangles[keep], n_detached

@@ -1,0 +1,176 @@
+"""Step 4 of the loop: one (sub)step's nonlinear solve with contact against the tool.
+
+The solve runs on the particles that belong to an element. Its start is a
+predictor (:func:`pfemkit.fem.newton.predict`) from the particles' last
+velocity, kept out of the tool; Newton then solves the step, as many times
+as the contact model asks (:meth:`~pfemkit.strategies.ContactStep.converge`).
+Steps 5 and 6 (move the particles, carry the state) follow in
+:mod:`pfemkit.loop.update`.
+"""
+
+from __future__ import annotations
+
+import logging
+import time as clock
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import StepFailed
+from ..fem import newton
+from ..fem.forms import Bases
+from ..fem.problem import StepProblem
+from ..materials.state import MaterialState
+from ..mesh.topology import boundary_nodes
+from ..particles import Particles
+from ..strategies.base import ContactReport
+from ..timing import phase
+from ..transfer import to_elements
+from .conditions import BoundaryConditions
+from .parts import Parts
+from .update import moved_particles
+
+log = logging.getLogger(__name__)
+
+NO_CONTACT = ContactReport(tool_force=np.zeros(2), n_active=0, penetration=0.0)
+
+
+@dataclass(frozen=True)
+class StepOutcome:
+    """Result of advancing the particles over one (sub)step."""
+
+    particles: Particles
+    stress: np.ndarray  # element Cauchy stress (M, 3, 3)
+    areas: np.ndarray  # element areas at the end of the step
+    areas_start: np.ndarray
+    element_state: np.ndarray  # (M, 6) Gauss-point state at the end of the step
+    iterations: int
+    residuals: list
+    reactions: dict
+    contact: ContactReport
+    augmentations: int
+    times: dict
+    substeps: int = 1
+    dt_min: float = 0.0  # the shortest substep (0: the whole step)
+    failed_iterations: int = 0  # Newton iterations of attempts that were cut back
+
+
+def solve_step(parts: Parts, particles: Particles, triangles: np.ndarray, t0: float, t1: float) -> StepOutcome:
+    """Advance ``particles`` from ``t0`` to ``t1`` on ``triangles``, or raise :class:`StepFailed`."""
+    start = clock.perf_counter()
+    scene = parts.scene
+    active = np.unique(triangles)
+    local = np.full(len(particles), -1, dtype=np.int64)
+    local[active] = np.arange(len(active))
+    tri = local[triangles]
+    x_n, X0 = particles.x[active], particles.X0[active]
+    nodal_state = particles.state[active]
+    bases = Bases.build(x_n, tri)
+    element_cols = to_elements(tri, nodal_state)
+    system = parts.formulation.system(
+        bases, parts.material, MaterialState.from_columns(element_cols), nodal_Je=nodal_state[:, 4]
+    )
+    bc = BoundaryConditions(scene, X0, tri, local)
+    dofs, values = bc.prescribed(t0, t1, x_n, X0)
+    velocity, dt = particles.v[active], t1 - t0
+    loads = (bc.dead_load(t1), bc.follower_loads(t1, tri))
+    tally = {"iterations": 0, "residuals": []}
+
+    def solve_with(contact, previous):
+        problem = StepProblem(system, x_n, dofs, values, *loads, scene.domain.size, parts.force_floor, contact)
+        if previous is not None:  # a repeated solve (updated contact multipliers) starts where the last ended
+            guess = previous[1].z
+        else:
+            start_guess = system.initial_guess(particles.pressure[active])
+            extrapolated = _extrapolated(parts, start_guess, x_n, velocity, dt)
+            guess = newton.predict(
+                problem, start_guess, extrapolated, scene.solver.linear, project=_out_of_tool(parts, x_n)
+            )
+        result = newton.solve(problem, problem.start(guess), scene.solver)
+        tally["iterations"] += result.iterations
+        tally["residuals"] += result.residuals
+        log.info(
+            "t=%.6g..%.6g newton %s in %d iterations, |R|: %s",
+            t0, t1, "converged" if result.converged else "FAILED", result.iterations,
+            " ".join(f"{r:.2e}" for r in result.residuals),
+        )  # fmt: skip
+        if not result.converged:
+            raise StepFailed(result.reason + _where(problem, result, x_n), tally["iterations"])
+        return (problem, result), x_n + result.z[: system.n_u].reshape(-1, 2)
+
+    if parts.contact is None:
+        contact, rounds = None, [solve_with(None, None)[0]]
+    else:
+        motion = max(float(np.max(np.abs(values), initial=0.0)), float(np.max(np.abs(velocity * dt), initial=0.0)))
+        contact = parts.contact.begin_step(
+            parts.tool, x_n, boundary_nodes(tri), motion=motion, scale=parts.scale, modulus=parts.young
+        )
+        contact, rounds = contact.converge(solve_with)
+    problem, result = rounds[-1]
+    solved = clock.perf_counter()
+    ev, z = result.evaluation, result.z
+    x1_local = x_n + z[: system.n_u].reshape(-1, 2)
+    report = NO_CONTACT
+    if contact is not None:
+        with phase("contact"):
+            report = contact.finish(x1_local)
+    moved = moved_particles(parts, particles, active, tri, bases, element_cols, ev, z, x1_local, dt)
+    done = clock.perf_counter()
+    return StepOutcome(
+        moved,
+        ev.stress,
+        bases.areas * ev.j,
+        bases.areas.copy(),
+        ev.state.to_columns(),
+        tally["iterations"],
+        tally["residuals"],
+        bc.reactions(problem.residual(ev, z)[: system.n_u]),
+        report,
+        len(rounds) - 1,
+        {"solve": solved - start, "transfer": done - solved},
+    )
+
+
+def _out_of_tool(parts: Parts, x_n: np.ndarray):
+    """``z -> z`` with the displacement increments of particles inside the tool cut back to its outline."""
+    if parts.tool is None:
+        return None
+
+    def project(z):
+        out = z.copy()
+        x = x_n + z[: 2 * len(x_n)].reshape(-1, 2)
+        out[: 2 * len(x_n)] = (parts.tool.pushed_out(x) - x_n).ravel()
+        return out
+
+    return project
+
+
+def _extrapolated(
+    parts: Parts, start_guess: np.ndarray, x_n: np.ndarray, velocity: np.ndarray, dt: float
+) -> np.ndarray:
+    """The increment at the particles' last velocity, kept out of the tool.
+
+    In steady cutting consecutive steps are nearly alike, so this guess is
+    often within a few Newton iterations of the solution; a particle that
+    would cross the tool is put back on its outline, where the step's
+    contact leaves it.
+    """
+    guess = start_guess.copy()
+    x = x_n + velocity * dt
+    if parts.tool is not None:
+        x = parts.tool.pushed_out(x)
+    guess[: len(x_n) * 2] = (x - x_n).ravel()
+    return guess
+
+
+def _where(problem: StepProblem, result, x_n: np.ndarray) -> str:
+    """Where a failed solve is worst: the particle with the largest residual, if there is one."""
+    if result.evaluation is None:
+        return ""
+    r = problem.residual(result.evaluation, result.z)
+    r[problem.fixed] = 0.0
+    force = np.linalg.norm(r[: problem.n_u].reshape(-1, 2), axis=1)
+    if not np.any(np.isfinite(force)):
+        return ""
+    x = x_n[int(np.nanargmax(force))]
+    return f"; largest residual at particle ({x[0]:.6g}, {x[1]:.6g})"
