@@ -25,6 +25,16 @@ def finite_number(
     """``value`` as a float within the bounds, or ``ValueError`` naming ``name`` (booleans are not numbers)."""
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ValueError(f"{name} must be a finite number, got {value!r}")
+    broken = violated_bound(value, gt=gt, ge=ge, lt=lt, le=le)
+    if broken:
+        raise ValueError(f"{name} must be {broken}, got {value!r}")
+    return float(value)
+
+
+def violated_bound(
+    value: float, *, gt: float | None = None, ge: float | None = None, lt: float | None = None, le: float | None = None
+) -> str:
+    """The first bound ``value`` breaks, as ``"> 0"`` (empty when it keeps them all)."""
     for bound, ok, word in (
         (gt, lambda b: value > b, ">"),
         (ge, lambda b: value >= b, ">="),
@@ -32,8 +42,8 @@ def finite_number(
         (le, lambda b: value <= b, "<="),
     ):
         if bound is not None and not ok(bound):
-            raise ValueError(f"{name} must be {word} {bound:g}, got {value!r}")
-    return float(value)
+            return f"{word} {bound:g}"
+    return ""
 
 
 def positive_integer(name: str, value: object, *, allow_zero: bool = False) -> int:

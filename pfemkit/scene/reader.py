@@ -10,6 +10,7 @@ import math
 import numbers
 
 from ..errors import SceneError
+from ..options import violated_bound
 
 MISSING = object()
 
@@ -155,14 +156,9 @@ def check_number(value, path, *, gt=None, ge=None, lt=None, le=None):
     value = float(value)
     if not math.isfinite(value):
         raise SceneError(path, f"must be a finite number, got {value!r}")
-    for bound, ok, word in (
-        (gt, lambda b: value > b, ">"),
-        (ge, lambda b: value >= b, ">="),
-        (lt, lambda b: value < b, "<"),
-        (le, lambda b: value <= b, "<="),
-    ):
-        if bound is not None and not ok(bound):
-            raise SceneError(path, f"must be {word} {bound:g}, got {value:g}")
+    broken = violated_bound(value, gt=gt, ge=ge, lt=lt, le=le)
+    if broken:
+        raise SceneError(path, f"must be {broken}, got {value:g}")
     return value
 
 
