@@ -40,3 +40,13 @@ class StepFailed(Exception):
     def __init__(self, message: str, iterations: int = 0):
         super().__init__(message)
         self.iterations = iterations
+
+
+class OutputError(PfemkitError):
+    """The output folder cannot be created or written (read-only, full, denied): exit code 4.
+
+    Every file written before stays valid, and ``--resume`` continues once the
+    cause is fixed.
+    """
+
+    exit_code = 4

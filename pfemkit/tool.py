@@ -90,7 +90,14 @@ class RigidTool:
         else:
             arc = tip[None, :]
         lowest = arc[np.argmin(arc[:, 1])]
-        rake_top = tip + (height + (lowest[1] - tip[1])) / math.cos(g) * d_rake
+        rake_length = (height + (lowest[1] - tip[1])) / math.cos(g)
+        tangent = edge_radius / math.tan(wedge / 2)
+        if edge_radius > 0 and tangent >= min(rake_length, flank_length):
+            raise ValueError(
+                f"edge_radius {edge_radius:g} meets the faces {tangent:.3g} from the sharp tip, beyond the rake face "
+                f"({rake_length:.3g}) or the flank ({flank_length:.3g}): lower edge_radius or raise height / flank_length"
+            )
+        rake_top = tip + rake_length * d_rake
         flank_end = tip + flank_length * d_flank
         corner = np.array([max(flank_end[0], rake_top[0]), rake_top[1]])
         outline = [rake_top, *arc, flank_end]

@@ -1,7 +1,8 @@
 """Command line: ``pfemkit run | validate | plugins | compare | study | bench``.
 
 Exit codes: 0 success, 2 invalid input (scene, options, output directory),
-3 the solver stopped (results up to the last converged step are kept),
+3 the solver stopped (results up to the last converged step are kept), 4 the output
+cannot be written (read-only, denied, full; likewise, and ``run --resume`` continues once fixed),
 130 / 143 interrupted by SIGINT / SIGTERM (likewise; ``run --resume`` continues).
 """
 
@@ -11,7 +12,7 @@ import signal
 import sys
 
 from .. import __version__
-from ..errors import PfemkitError
+from ..errors import OutputError, PfemkitError
 from . import commands
 from .progress import ProgressBar, Terminated, terminate
 
@@ -51,6 +52,7 @@ def _parser():
     stu.add_argument("--out", required=True, help="output directory (runs are cached there by scene hash)")
     stu.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler")
     stu.add_argument("--workers", type=int, default=None, help="LocalCluster workers (default: one per core)")
+    stu.add_argument("--rerun", action="store_true", help="run every member again even if a finished run matches")
 
     ben = sub.add_parser("bench", help="step time by phase against the Delaunay + factorisation floor")
     ben.add_argument("scenes", nargs="*", default=["paper"], help="scene names or presets: paper, large, all")
@@ -91,6 +93,11 @@ def main(argv=None):
     except BrokenPipeError:  # output piped into e.g. head: not an error
         sys.stdout = open(os.devnull, "w")
         return 0
+    except OSError as exc:  # the inputs are checked before use: this is the output (read-only, full, denied)
+        where = f" {exc.filename}" if exc.filename else ""
+        hint = "; once that is fixed, pfemkit run ... --resume continues" if args.command == "run" else ""
+        print(f"pfemkit: error: cannot write{where}: {exc.strerror or exc}{hint}", file=sys.stderr)
+        return OutputError.exit_code
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)

@@ -10,7 +10,7 @@ from .progress import ProgressBar, configure_logging, remove_handlers
 
 
 def _run(args):
-    from ..io.records import prepare_output
+    from ..io.folder import prepare_output
     from ..loop import simulate
     from ..scene import load_scene
 
@@ -20,7 +20,7 @@ def _run(args):
 
         if not os.path.isdir(args.out):
             raise PfemkitError(f"cannot resume: output directory {args.out} does not exist")
-        load_checkpoint(args.out)  # refuse before the log of the earlier run is touched
+        load_checkpoint(args.out, steps=scene.time.steps)  # refuse before the log of the earlier run is touched
     out = prepare_output(args.out, args.overwrite or args.resume)
     handlers = configure_logging(out, args.verbose, append=args.resume)
     try:
@@ -84,7 +84,9 @@ def _compare(args):
         steps = [int(v) for v in args.steps.split(",") if v.strip()]
     except ValueError:
         raise PfemkitError(f"--steps must be comma-separated step numbers, got {args.steps!r}") from None
-    os.makedirs(args.out, exist_ok=True)
+    from ..io.folder import prepare_output
+
+    prepare_output(args.out, True)  # compare keeps its finished runs in it
     handlers = configure_logging(args.out, False)
 
     def progress_factory(name):
@@ -112,11 +114,13 @@ def _study(args):
     if not sep or not key.strip() or len(values) < 2 or not all(math.isfinite(v) for v in values):
         raise PfemkitError(f"--vary must be KEY=V1,V2,... with at least two finite numbers, got {args.vary!r}")
     variants = [v.strip() for v in args.variants.split(",") if v.strip()]
-    os.makedirs(args.out, exist_ok=True)
+    from ..io.folder import prepare_output
+
+    prepare_output(args.out, True)  # the study keeps its finished runs in it
     handlers = configure_logging(args.out, True)
     try:
         rows, ref = study(args.scene, key.strip(), values, variants, args.out, scheduler=args.scheduler,
-                          workers=args.workers)  # fmt: skip
+                          workers=args.workers, rerun=args.rerun)  # fmt: skip
     finally:
         remove_handlers(handlers)
     failed = [r for r in rows if not r.get("converged")]
@@ -144,6 +148,9 @@ def _bench(args):
             raise PfemkitError(f"unknown bench scene {item!r}; choose from {', '.join(list(PRESETS) + list(SCENES))}")
     if args.steps is not None and args.steps < 1:
         raise PfemkitError(f"--steps must be positive, got {args.steps}")
+    folder = os.path.dirname(os.path.abspath(args.json))
+    if not os.path.isdir(folder) or not os.access(folder, os.W_OK):
+        raise PfemkitError(f"--json {args.json}: the folder {folder} does not exist or is not writable")
     from ..io.atomic import write_text
     from ..studies.bench_report import markdown_table
 

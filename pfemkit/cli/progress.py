@@ -50,7 +50,9 @@ def terminate(signum, frame):
 def configure_logging(out, verbose, append=False):
     root = logging.getLogger("pfemkit")
     root.setLevel(logging.DEBUG)
-    handler = logging.FileHandler(os.path.join(out, "run.log"), mode="a" if append else "w", encoding="utf-8")
+    from ..io.folder import LogFile
+
+    handler = LogFile(os.path.join(out, "run.log"), append=append)
     handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
     handler.setLevel(logging.DEBUG)
     root.addHandler(handler)

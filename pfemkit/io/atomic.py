@@ -12,6 +12,10 @@ import tempfile
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
+# read once (reading it means setting it): files get the permissions the user's umask gives
+_UMASK = os.umask(0o022)
+os.umask(_UMASK)
+
 
 @contextmanager
 def replacing(path: str, *, sync: bool = False) -> Iterator[str]:
@@ -22,6 +26,7 @@ def replacing(path: str, *, sync: bool = False) -> Iterator[str]:
     directory = os.path.dirname(os.path.abspath(path))
     fd, tmp = tempfile.mkstemp(dir=directory, prefix=".tmp-", suffix=os.path.splitext(path)[1])
     os.close(fd)
+    os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp's 0600 is for secrets, not results
     try:
         yield tmp
         if sync:

@@ -2,10 +2,14 @@
 
 import csv
 import io
+import re
 
 import numpy as np
 
 from .atomic import write_text
+from .folder import append_text
+
+_INTEGER = re.compile(r"-?[0-9]+")
 
 
 class History:
@@ -43,13 +47,19 @@ class History:
         )
 
     @classmethod
-    def read_csv(cls, path):
-        """Load a ``history.csv`` written by pfemkit."""
+    def read_csv(cls, path, max_rows=None):
+        """Load a ``history.csv`` written by pfemkit (its first ``max_rows`` rows, if given).
+
+        Integers come back as ``int`` and the rest as ``float``, so the rows
+        write out again character for character.
+        """
         with open(path, newline="", encoding="utf-8") as fh:
             reader = csv.reader(fh)
             h = cls(next(reader))
             for r in reader:
-                h.rows.append([float(v) for v in r])
+                if max_rows is not None and len(h.rows) >= max_rows:
+                    break
+                h.rows.append([int(v) if _INTEGER.fullmatch(v) else float(v) for v in r])
         return h
 
 
@@ -57,9 +67,9 @@ class HistoryWriter:
     """Context manager keeping ``path`` equal to the history after every step.
 
     The first flush writes the whole table atomically; later ones append the
-    rows added since, so a run of many steps writes each row once. A process
-    killed during an append can leave a partial last line: the checkpoint
-    holds the history itself, and a resumed run rewrites the file from it.
+    rows added since in one write (never through a link), so a run of many
+    steps writes each row once. The checkpoint records how many rows are
+    its own, and a resumed run rewrites the file with exactly those.
     """
 
     def __init__(self, path, history):
@@ -76,8 +86,7 @@ class HistoryWriter:
         if self._written is None or rows < self._written:
             write_text(self.path, self.history.to_csv())
         elif rows > self._written:
-            with open(self.path, "a", encoding="utf-8", newline="") as fh:
-                fh.write(self.history.csv_rows(self._written))
+            append_text(self.path, self.history.csv_rows(self._written))
         self._written = rows
 
     def __exit__(self, *exc):

@@ -6,24 +6,8 @@ import os
 import numpy as np
 
 from .. import __version__
-from ..errors import PfemkitError
 from ..timing import STEP_PHASES
 from .atomic import write_text
-
-
-def prepare_output(out, overwrite):
-    """Create ``out`` (``None`` passes through); a non-empty one needs ``overwrite``."""
-    if out is None:
-        return None
-    out = os.fspath(out)
-    if os.path.exists(out) and not os.path.isdir(out):
-        raise PfemkitError(f"output path {out} exists and is not a directory")
-    if os.path.isdir(out) and os.listdir(out) and not overwrite:
-        raise PfemkitError(
-            f"output directory {out} is not empty; pass --overwrite to replace its results or --resume to continue them"
-        )
-    os.makedirs(out, exist_ok=True)
-    return out
 
 
 def history_row(
@@ -90,8 +74,16 @@ def resume_hash(scene):
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def write_summary(out, scene, history, particles, triangles, converged, message, wall):
-    """Write ``summary.json`` atomically."""
+STATUSES = ("running", "converged", "stopped", "interrupted", "aborted")
+"""A run's ``status`` in ``summary.json``: still running (or killed), done, the solver stopped at its
+smallest substep (a finished run whose message says where), interrupted (SIGINT, SIGTERM), aborted
+(an error). Only ``converged`` and ``stopped`` runs are finished."""
+
+FINISHED = ("converged", "stopped")
+
+
+def write_summary(out, scene, history, particles, triangles, status, message, wall):
+    """Write ``summary.json`` atomically; ``status`` is one of :data:`STATUSES`."""
     from ..fem.linear import solver_name
 
     summary = {
@@ -102,7 +94,8 @@ def write_summary(out, scene, history, particles, triangles, converged, message,
         "formulation": scene.formulation.name,
         "steps_requested": scene.time.steps,
         "steps_completed": len(history),
-        "converged": converged,
+        "status": status,
+        "converged": status == "converged",
         "message": message,
         "wall_time": wall,
         "n_particles": len(particles),

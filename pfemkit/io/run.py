@@ -3,9 +3,12 @@
 :class:`RunOutput` is a context manager around the time loop. Entering it
 prepares the folder (refusing a non-empty one unless overwriting or
 resuming), writes ``scene.json`` and, on resume, restores the state of the
-last completed step from ``checkpoint.npz``. :meth:`RunOutput.record` adds
-one completed step (the VTK frame on output steps, the ``history.csv`` row,
-the checkpoint); leaving it writes ``summary.json``, whatever ended the run.
+last completed step from ``checkpoint.npz``; a new run removes the files of
+the run it replaces. :meth:`RunOutput.record` adds one completed step (the
+VTK frame on output steps, the ``history.csv`` row, the checkpoint, and
+``summary.json`` with status ``running``); leaving it writes the final
+summary (``converged``, ``stopped``, ``interrupted`` or ``aborted``),
+whatever ended the run.
 Without a folder (``out=None``) it only keeps the history in memory.
 """
 
@@ -24,8 +27,9 @@ from ..particles import Particles
 from .atomic import write_text
 from .checkpoint import FILENAME as CHECKPOINT
 from .checkpoint import Checkpoint, load_checkpoint, save_checkpoint
+from .folder import clear_previous_run, prepare_output
 from .history import History, HistoryWriter
-from .records import prepare_output, resume_hash, write_summary
+from .records import resume_hash, write_summary
 from .series import OutputSeries
 
 log = logging.getLogger(__name__)
@@ -51,7 +55,7 @@ class RunOutput:
         self.resume = resume
         self.history = History()
         self.first_step, self.earlier_wall = 1, 0.0
-        self.converged, self.message = True, "completed"
+        self.status, self.message = "running", ""
         self.series = OutputSeries(self.out, scene) if (self.out and scene.output.vtk) else None
         self._writer = HistoryWriter(os.path.join(self.out, "history.csv"), self.history) if self.out else None
         self._start = clock.perf_counter()
@@ -64,7 +68,7 @@ class RunOutput:
         """The state to start from: ``initial``, or the checkpoint's on resume."""
         scene, out = self.scene, self.out
         if self.resume:
-            saved = load_checkpoint(out)
+            saved = load_checkpoint(out, steps=scene.time.steps)
             if saved.scene_hash != resume_hash(scene):
                 raise PfemkitError(
                     f"cannot resume in {out}: the scene differs from the checkpoint's beyond [solver] and [output]"
@@ -75,15 +79,23 @@ class RunOutput:
             if self.series:
                 self.series.restore(saved.series)
             log.info("resuming after step %d of %d", saved.step, scene.time.steps)
-        elif out and os.path.exists(os.path.join(out, CHECKPOINT)):
-            os.unlink(os.path.join(out, CHECKPOINT))  # an overwritten run's: never resume into it
+        elif out:  # the replaced run's files, its checkpoint first: never resume into it
+            if os.path.lexists(os.path.join(out, CHECKPOINT)):
+                os.unlink(os.path.join(out, CHECKPOINT))
+            clear_previous_run(out, [scene.name])
         self.state = initial  # from here on, the summary reports this run
         if out:  # the validated input beside the results: a run can be reproduced and recognised
             text = json.dumps(scene.source, indent=2, sort_keys=True, default=str) + "\n"
             write_text(os.path.join(out, "scene.json"), text)
             if not self.resume:
                 self._checkpoint(0, 0.0)  # so that even a run stopped in its first step can be resumed
+            self._summary()
         return self.state
+
+    @property
+    def converged(self) -> bool:
+        """Whether the run completed every step."""
+        return self.status == "converged"
 
     @property
     def wall_time(self) -> float:
@@ -107,12 +119,24 @@ class RunOutput:
         if self._writer:
             self._writer.flush()
             self._checkpoint(step, row["wall_time"])
+            self._summary()
         return row
 
+    def finish(self) -> None:
+        """The loop ran every step."""
+        if self.status == "running":
+            self.status, self.message = "converged", "completed"
+
     def stop(self, message: str) -> None:
-        """End the run early (a failed step): the message goes to the log and the summary."""
-        self.converged, self.message = False, message
+        """End the run early (the solver stopped): the message goes to the log and the summary."""
+        self.status, self.message = "stopped", message
         log.error(message)
+
+    def _summary(self) -> None:
+        s = self.state
+        write_summary(
+            self.out, self.scene, self.history, s.particles, s.triangles, self.status, self.message, self.wall_time
+        )
 
     def _checkpoint(self, step: int, wall_time: float) -> None:
         state = self.state
@@ -130,21 +154,16 @@ class RunOutput:
 
     def __exit__(self, kind, exc, traceback) -> bool:
         if exc is not None:  # interrupted or crashed: say so in the summary, keep the files
-            self.converged = False
             if isinstance(exc, KeyboardInterrupt):
+                self.status = "interrupted"
                 self.message = f"interrupted ({exc})" if str(exc) else "interrupted"
             else:
-                self.message = f"aborted: {type(exc).__name__}: {exc}"
+                self.status, self.message = "aborted", f"aborted: {type(exc).__name__}: {exc}"
         if self.out and self.state is not None:
-            s = self.state
-            write_summary(
-                self.out,
-                self.scene,
-                self.history,
-                s.particles,
-                s.triangles,
-                self.converged,
-                self.message,
-                self.wall_time,
-            )
+            try:
+                self._summary()
+            except OSError as failure:  # the disk that failed the run fails this too: report the first cause
+                if exc is None:
+                    raise
+                log.error("could not write summary.json: %s", failure)
         return False

@@ -105,6 +105,8 @@ def simulate(scene, out=None, *, overwrite: bool = False, resume: bool = False, 
             run.record(step, state, row, step_start)
             if progress:
                 progress(step, steps, t1, row)
+        else:
+            run.finish()
     final = run.state
     return SimulationResult(
         scene, run.history, final.particles, final.triangles, final.stress, run.converged, run.message, run.wall_time

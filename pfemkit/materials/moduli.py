@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from ..options import finite_number
 
 
@@ -27,7 +29,10 @@ def elastic_moduli(
             raise ValueError(f"{'E' if E is None else 'nu'} is required with {'nu' if E is None else 'E'}")
         young = finite_number("E", E, gt=0.0)
         poisson = finite_number("nu", nu, gt=-1.0, lt=0.5)
-        return from_young_poisson(young, poisson)
+        bulk, shear = from_young_poisson(young, poisson)
+        if not (math.isfinite(bulk) and math.isfinite(shear)):
+            raise ValueError(f"nu = {poisson!r} with E = {young:g} gives a bulk modulus beyond floating point")
+        return bulk, shear
     if has_k:
         if bulk_modulus is None or shear_modulus is None:
             lacking = "bulk_modulus" if bulk_modulus is None else "shear_modulus"

@@ -56,13 +56,10 @@ def structured_mesh(corners, nx, ny):
     s, t = s.ravel(), t.ravel()
     w = np.column_stack([(1 - s) * (1 - t), s * (1 - t), s * t, (1 - s) * t])
     points = w @ c
-    node = np.arange((nx + 1) * (ny + 1)).reshape(nx + 1, ny + 1)
-    tris = []
-    for i in range(nx):
-        for j in range(ny):
-            a, b, cc, d = node[i, j], node[i + 1, j], node[i + 1, j + 1], node[i, j + 1]
-            tris += [(a, b, cc), (a, cc, d)]
-    tris = np.array(tris, dtype=np.int64)
+    node = np.arange((nx + 1) * (ny + 1), dtype=np.int64).reshape(nx + 1, ny + 1)
+    a, b, cc, d = node[:-1, :-1].ravel(), node[1:, :-1].ravel(), node[1:, 1:].ravel(), node[:-1, 1:].ravel()
+    # cell by cell (i, then j), its two triangles one after the other
+    tris = np.stack([np.column_stack([a, b, cc]), np.column_stack([a, cc, d])], axis=1).reshape(-1, 3)
     return points, orient_ccw(points, tris)
 
 

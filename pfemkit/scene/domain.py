@@ -5,15 +5,16 @@ import re
 
 import numpy as np
 
-from ..errors import SceneError
+from ..errors import PfemkitError, SceneError
 from ..geometry import first_self_intersection
+from ..io.inputs import MAX_MESH_BYTES, checked_input
 from ..mesh import generate as meshing
-from ..mesh.topology import polygon_area
+from ..mesh.topology import polygon_area, triangle_areas
 from .model import Amplitude, Boundary, Component, Domain, Probe, Selector
 from .reader import check_number, check_vector
 
-NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_-]*$")
-"""What a scene, boundary or probe name may be."""
+NAME = re.compile(r"[A-Za-z][A-Za-z0-9_-]{0,63}")
+"""What a scene, boundary or probe name may be (matched whole: at most 64 characters, no newline)."""
 
 
 def read_domain(reader, base_dir):
@@ -29,12 +30,15 @@ def read_domain(reader, base_dir):
     if source == "mesh":
         path = reader.string("mesh")
         full = path if os.path.isabs(path) else os.path.join(base_dir, path)
-        if not os.path.exists(full):
-            reader.fail_key("mesh", f"mesh file not found: {full}")
+        try:
+            checked_input(full, "mesh file", MAX_MESH_BYTES)
+        except PfemkitError as exc:
+            reader.fail_key("mesh", str(exc))
         try:
             points, tris = meshing.file_mesh(full)
-        except Exception as exc:  # meshio raises many kinds
-            reader.fail_key("mesh", f"cannot read {full}: {exc}")
+        except (Exception, SystemExit) as exc:  # meshio raises many kinds, and exits on some files
+            reader.fail_key("mesh", f"cannot read {full}: {type(exc).__name__}: {exc}")
+        _check_mesh(reader, points, tris)
         if divisions is not None:
             reader.fail_key("divisions", "does not apply to a mesh file")
     else:
@@ -50,6 +54,9 @@ def read_domain(reader, base_dir):
                 and all(isinstance(d, int) and not isinstance(d, bool) and d >= 1 for d in divisions)
             ):
                 reader.fail_key("divisions", f"must be two positive integers [nx, ny], got {divisions!r}")
+            count = (divisions[0] + 1) * (divisions[1] + 1)
+            if count > MAX_PARTICLES:
+                reader.fail_key("divisions", f"{divisions} would make {count} particles; at most {MAX_PARTICLES}")
             points, tris = meshing.structured_mesh(vertices, *divisions)
         else:
             if spacing is None:
@@ -59,6 +66,11 @@ def read_domain(reader, base_dir):
                 reader.fail_key("spacing", f"{spacing:g} is larger than the domain ({extent:g})")
             if extent / spacing > 2000:
                 reader.fail_key("spacing", f"{spacing:g} would make over 2000 particles per side")
+            estimate = abs(polygon_area(vertices)) / spacing**2
+            if estimate > MAX_PARTICLES:
+                reader.fail_key(
+                    "spacing", f"{spacing:g} would make about {estimate:.3g} particles; at most {MAX_PARTICLES}"
+                )
             if layout == "grid":
                 if source != "rectangle":
                     reader.fail_key("layout", "a grid layout needs a rectangle")
@@ -74,6 +86,24 @@ def read_domain(reader, base_dir):
         spacing = float(np.mean(np.linalg.norm(edges, axis=2)))
     reader.done()
     return Domain(points, tris, spacing, source)
+
+
+MAX_PARTICLES = 1_000_000
+"""The largest cloud a scene may ask for: a 24 GB machine solves it (about 3 x 10^6 unknowns)."""
+
+
+def _check_mesh(reader, points, tris):
+    """Refuse a mesh file whose coordinates are not finite, that is too large, or has flat triangles."""
+    if len(points) > MAX_PARTICLES:
+        reader.fail_key("mesh", f"has {len(points)} points; at most {MAX_PARTICLES}")
+    if not np.all(np.isfinite(points)):
+        reader.fail_key("mesh", "has a coordinate that is not a finite number")
+    if len(tris):
+        extent = float(np.ptp(points, axis=0).max())
+        area = triangle_areas(points, tris)
+        flat = np.flatnonzero(area <= 1e-12 * extent**2)
+        if len(flat):
+            reader.fail_key("mesh", f"has {len(flat)} degenerate (zero-area) triangles, the first is number {flat[0]}")
 
 
 def _domain_vertices(reader, source):
@@ -167,8 +197,8 @@ def _components(reader, key):
 
 def read_boundary(reader, domain, time):
     name = reader.string("name")
-    if not NAME.match(name):
-        reader.fail_key("name", f"must start with a letter and use letters, digits, '-' or '_', got {name!r}")
+    if not NAME.fullmatch(name):
+        reader.fail_key("name", f"must start with a letter and use up to 64 letters, digits, '-' or '_', got {name!r}")
     selector, nodes = _selector(reader.table("select"), domain)
     kinds = [k for k in ("displacement", "velocity", "traction", "pressure") if reader.has(k)]
     if len(kinds) != 1:
@@ -196,8 +226,8 @@ def read_boundary(reader, domain, time):
 
 def read_probe(reader, domain):
     name = reader.string("name")
-    if not NAME.match(name):
-        reader.fail_key("name", f"must start with a letter and use letters, digits, '-' or '_', got {name!r}")
+    if not NAME.fullmatch(name):
+        reader.fail_key("name", f"must start with a letter and use up to 64 letters, digits, '-' or '_', got {name!r}")
     point = tuple(reader.vector("point", 2))
     dist = np.linalg.norm(domain.points - np.asarray(point), axis=1)
     particle = int(np.argmin(dist))

@@ -19,7 +19,10 @@ same scene.
 
 import os
 
-from ..errors import SceneError
+from ..errors import PfemkitError, SceneError
+
+MAX_CHAIN = 16
+"""How many scene files an ``extends`` chain may hold."""
 
 
 def merge(base, changes):
@@ -48,12 +51,18 @@ def resolve(data, path, read, _chain=()):
     here = os.path.dirname(os.fspath(path)) or "."
     full = parent if os.path.isabs(parent) else os.path.join(here, parent)
     chain = _chain + (os.path.realpath(path),)
+    if len(chain) >= MAX_CHAIN:
+        raise SceneError("extends", f"a chain of more than {MAX_CHAIN} scene files")
     if os.path.realpath(full) in chain:
         names = " -> ".join(os.path.basename(p) for p in (*chain, full))
         raise SceneError("extends", f"scene files extend each other in a cycle: {names}")
-    if not os.path.exists(full):
-        raise SceneError("extends", f"scene file not found: {full}")
-    base = resolve(read(full), full, read, chain)
+    try:
+        parent_data = read(full)
+    except SceneError:
+        raise
+    except PfemkitError as exc:  # not a readable regular file
+        raise SceneError("extends", str(exc)) from None
+    base = resolve(parent_data, full, read, chain)
     return merge(_rebased(base, os.path.dirname(full) or ".", here), data)
 
 

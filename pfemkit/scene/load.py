@@ -20,6 +20,7 @@ except ModuleNotFoundError:  # Python < 3.11
 from .. import plugins
 from ..errors import SceneError
 from ..fem import DEFAULT_FORMULATION
+from ..io.inputs import MAX_SCENE_BYTES, read_text
 from .domain import NAME, read_amplitude, read_boundary, read_domain, read_probe
 from .extends import resolve as resolve_extends
 from .model import Amplitude, OutputSpec, Scene, SolverOptions, TimeSpec
@@ -27,16 +28,38 @@ from .overrides import apply_overrides
 from .pfem import read_strategies, read_tool
 from .reader import TableReader
 
+MAX_STEPS = 1_000_000
+"""The most steps a scene may ask for (a million steps of the smallest scene take days)."""
+
+MAX_DEPTH = 16
+"""How deeply tables and arrays of a scene may nest (a scene needs four levels)."""
+
 
 def read_scene_file(path: str | os.PathLike) -> dict:
-    """Parse a TOML scene file into a dict."""
+    """Parse a TOML scene file into a dict (a regular UTF-8 file of at most 1 MiB, nested at most 16 deep)."""
+    text = read_text(path, "scene file", MAX_SCENE_BYTES)
     try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError:
-        raise SceneError("", f"scene file not found: {path}") from None
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SceneError("", f"{path}: invalid TOML: {exc}") from None
+    except RecursionError:
+        raise SceneError("", f"{path}: nested too deeply") from None
+    if _depth(data) > MAX_DEPTH:
+        raise SceneError("", f"{path}: tables or arrays nested more than {MAX_DEPTH} deep")
+    return data
+
+
+def _depth(value, level=0):
+    """How deeply ``value`` nests, counted without recursion (it may be a hostile file's)."""
+    deepest, stack = level, [(value, level)]
+    while stack:
+        item, depth = stack.pop()
+        deepest = max(deepest, depth)
+        if deepest > MAX_DEPTH:
+            break
+        children = item.values() if isinstance(item, dict) else item if isinstance(item, list) else ()
+        stack.extend((child, depth + 1) for child in children)
+    return deepest
 
 
 def load_scene(scene: str | os.PathLike | dict | Scene, overrides: Sequence[str] = ()) -> Scene:
@@ -67,8 +90,8 @@ def load_scene(scene: str | os.PathLike | dict | Scene, overrides: Sequence[str]
 def _build(data, base_dir):
     root = TableReader(data)
     name = root.string("name")
-    if not NAME.match(name):
-        root.fail_key("name", f"must start with a letter and use letters, digits, '-' or '_', got {name!r}")
+    if not NAME.fullmatch(name):
+        root.fail_key("name", f"must start with a letter and use up to 64 letters, digits, '-' or '_', got {name!r}")
     if not root.has("material"):
         root.fail_key("material", "is required: add a [material] table with a model")
     material = _part(root, "material", "model", None)
@@ -108,7 +131,7 @@ def _part(root, key, name_key, default):
 
 
 def _time(reader):
-    steps = reader.integer("steps", ge=1, default=10)
+    steps = reader.integer("steps", ge=1, le=MAX_STEPS, default=10)
     t_end = reader.number("t_end", gt=0.0, default=1.0)
     if reader.has("amplitude"):
         amplitude = read_amplitude(reader.raw("amplitude"), reader.key_path("amplitude"), t_end)

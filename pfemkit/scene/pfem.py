@@ -80,6 +80,8 @@ def read_tool(reader, domain):
                 arc_segments=segments,
             )
         except ValueError as exc:
+            if str(exc).startswith("edge_radius"):
+                reader.fail_key("edge_radius", str(exc))
             reader.fail(str(exc))
     reader.done()
     inside = np.flatnonzero(tool.contains(domain.points))

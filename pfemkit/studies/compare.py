@@ -8,7 +8,6 @@ step and computation time (Fig. 9).
 """
 
 import csv
-import json
 import logging
 import os
 from dataclasses import dataclass
@@ -16,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .defects import poor_element_share, roughness
-from .runs import RunRecord
+from .runs import RunRecord, finished_run
 
 log = logging.getLogger(__name__)
 
@@ -176,29 +175,14 @@ def run_scenes(paths, out, *, rerun=False, progress_factory=None):
     for path in paths:
         scene = load_scene(path)
         target = os.path.join(out, scene.name)
-        summary = os.path.join(target, "summary.json")
-        if not rerun and os.path.exists(summary):
-            with open(summary, encoding="utf-8") as fh:
-                old = json.load(fh)
-            finished = old.get("converged") or str(old.get("message", "")).startswith("step ")  # solver stop
-            current = old.get("scene_hash") == scene_hash(scene) and "parts" in old  # older runs lack the parts
-            if current and finished and _history_has(target, "spurious_holes"):
-                log.info("reusing the finished run of %s in %s", scene.name, target)
-                records.append(RunRecord.read(target))
-                continue
+        if not rerun and finished_run(target, scene_hash(scene)):
+            log.info("reusing the finished run of %s in %s", scene.name, target)
+            records.append(RunRecord.read(target))
+            continue
         progress = progress_factory(scene.name) if progress_factory else None
         simulate(scene, target, overwrite=True, progress=progress)
         records.append(RunRecord.read(target))
     return records
-
-
-def _history_has(directory, column):
-    """Whether the run's ``history.csv`` has ``column`` (runs written before it was added lack it)."""
-    try:
-        with open(os.path.join(directory, "history.csv"), encoding="utf-8") as fh:
-            return column in fh.readline().strip().split(",")
-    except OSError:  # no readable history: run it again
-        return False
 
 
 def compare(paths, out, *, rerun=False, picture_steps=None, progress_factory=None):

@@ -10,6 +10,30 @@ from ..io.history import History
 from ..io.vtk import read_pvd
 
 
+def finished_run(directory: str, scene_hash: str) -> bool:
+    """Whether ``directory`` holds a finished run of the scene with ``scene_hash`` whose files agree.
+
+    Finished: ``summary.json`` says ``converged`` or ``stopped`` (the solver
+    stopped at its smallest substep, which a rerun repeats), for this scene
+    hash, and ``history.csv`` has exactly the rows it counts. A run that is
+    running, was killed, interrupted or aborted, or was written by a pfemkit
+    that did not record these, is not.
+    """
+    from ..io.records import FINISHED
+
+    try:
+        with open(os.path.join(directory, "summary.json"), encoding="utf-8") as fh:
+            summary = json.loads(fh.read(1 << 20))
+        if not isinstance(summary, dict) or summary.get("scene_hash") != scene_hash or "parts" not in summary:
+            return False
+        if summary.get("status") not in FINISHED:
+            return False
+        rows = History.read_csv(os.path.join(directory, "history.csv"))
+        return len(rows) == summary.get("steps_completed") and "spurious_holes" in rows.columns
+    except (OSError, ValueError, StopIteration, RecursionError):
+        return False
+
+
 @dataclass(frozen=True)
 class Frame:
     """One output step: the mesh and its fields."""

@@ -18,6 +18,7 @@ variant, or of the only variant given, for
 import json
 import logging
 import os
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -89,7 +90,7 @@ def interpolate(points, triangles, values, queries):
     return out
 
 
-def run_member(source, directory):
+def run_member(source, directory, rerun=False):
     """Run (or reuse) one scene into ``directory``; return the study's figures as a dict.
 
     Executed on a Dask worker: it only takes and returns plain data.
@@ -98,18 +99,13 @@ def run_member(source, directory):
     from ..loop import simulate
     from ..scene import load_scene
     from .compare import steady_window
-    from .runs import RunRecord
+    from .runs import RunRecord, finished_run
 
     row = {"directory": directory, "converged": False, "message": "", "reused": False}
     try:
         scene = load_scene(source)
         row["scene_hash"] = scene_hash(scene)
-        summary_path = os.path.join(directory, "summary.json")
-        cached = None
-        if os.path.exists(summary_path):
-            with open(summary_path, encoding="utf-8") as fh:
-                cached = json.load(fh)
-        if cached and cached.get("scene_hash") == row["scene_hash"] and cached.get("steps_completed"):
+        if not rerun and finished_run(directory, row["scene_hash"]):
             row["reused"] = True
         else:
             simulate(scene, directory, overwrite=True)
@@ -133,10 +129,32 @@ def run_member(source, directory):
     return row
 
 
-def execute(members, out, *, scheduler=None, workers=None):
-    """Run the members on Dask; returns the rows in the members' order."""
+SCHEDULER = re.compile(r"(tcp|tls|inproc|ucx)://[^\s/]+(:\d{1,5})?|[A-Za-z0-9.\-\[\]:]+:\d{1,5}")
+"""What a ``--scheduler`` address looks like: ``tcp://host:port``, ``tls://host:port`` or ``host:port``."""
+
+
+def _client(scheduler, workers, n_members):
+    """A Dask client: on an existing scheduler (reached within 10 s) or on a LocalCluster here."""
+    from distributed import Client, LocalCluster
+
+    from ..errors import PfemkitError
+
+    if scheduler:
+        if not SCHEDULER.fullmatch(scheduler):
+            raise PfemkitError(f"--scheduler {scheduler!r} is not an address like tcp://host:8786 or tls://host:8786")
+        try:
+            return Client(scheduler, timeout="10s"), None
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise PfemkitError(f"cannot reach the Dask scheduler {scheduler}: {type(exc).__name__}: {exc}") from None
+    n = workers or max(1, min(n_members, os.cpu_count() or 1))
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+    return Client(cluster), cluster
+
+
+def execute(members, out, *, scheduler=None, workers=None, rerun=False):
+    """Run the members on Dask; returns the rows in the members' order (``rerun``: reuse no cached run)."""
     try:
-        from distributed import Client, LocalCluster
+        import distributed  # noqa: F401
     except ImportError as exc:
         from ..errors import PfemkitError
 
@@ -146,15 +164,9 @@ def execute(members, out, *, scheduler=None, workers=None):
 
     os.makedirs(os.path.join(out, "runs"), exist_ok=True)
     dirs = [os.path.join(out, "runs", _run_key(m.source, scene_hash, load_scene)) for m in members]
-    cluster = None
-    if scheduler:
-        client = Client(scheduler)
-    else:
-        n = workers or max(1, min(len(members), os.cpu_count() or 1))
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
-        client = Client(cluster)
+    client, cluster = _client(scheduler, workers, len(members))
     try:
-        futures = [client.submit(run_member, m.source, d, pure=False) for m, d in zip(members, dirs)]
+        futures = [client.submit(run_member, m.source, d, rerun, pure=False) for m, d in zip(members, dirs)]
         rows = []
         for member, directory, future in zip(members, dirs, futures):
             try:
@@ -245,10 +257,14 @@ def write_study(rows, ref, out, key):
     plt.close(fig)
 
 
-def study(scene_path, key, values, variants, out, *, scheduler=None, workers=None):
+def study(scene_path, key, values, variants, out, *, scheduler=None, workers=None, rerun=False):
     """The whole study; returns ``(rows, reference)``."""
     members = family(scene_path, key, values, variants)
-    rows = execute(members, out, scheduler=scheduler, workers=workers)
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256):
+        from ..errors import PfemkitError
+
+        raise PfemkitError(f"--workers must be a whole number from 1 to 256, got {workers!r}")
+    rows = execute(members, out, scheduler=scheduler, workers=workers, rerun=rerun)
     ref = add_errors(rows)
     write_study(rows, ref, out, key)
     return rows, ref
