@@ -8,13 +8,9 @@ or the new one, never a partial one.
 from __future__ import annotations
 
 import os
-import tempfile
+import secrets
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-
-# read once (reading it means setting it): files get the permissions the user's umask gives
-_UMASK = os.umask(0o022)
-os.umask(_UMASK)
 
 
 @contextmanager
@@ -23,10 +19,7 @@ def replacing(path: str, *, sync: bool = False) -> Iterator[str]:
 
     ``sync`` flushes the file to disk before the rename (for checkpoints).
     """
-    directory = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=directory, prefix=".tmp-", suffix=os.path.splitext(path)[1])
-    os.close(fd)
-    os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp's 0600 is for secrets, not results
+    tmp = _fresh_file(os.path.dirname(os.path.abspath(path)), os.path.splitext(path)[1])
     try:
         yield tmp
         if sync:
@@ -36,6 +29,17 @@ def replacing(path: str, *, sync: bool = False) -> Iterator[str]:
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
+
+
+def _fresh_file(directory: str, suffix: str) -> str:
+    """A new empty file in ``directory``, created with the user's umask (mkstemp's 0600 is for secrets)."""
+    while True:
+        tmp = os.path.join(directory, f".tmp-{secrets.token_hex(8)}{suffix}")
+        try:
+            os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0), 0o666))
+            return tmp
+        except FileExistsError:
+            continue
 
 
 def write_with(path: str, write: Callable[[str], None], *, sync: bool = False) -> None:

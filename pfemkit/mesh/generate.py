@@ -65,9 +65,13 @@ def structured_mesh(corners, nx, ny):
 
 def file_mesh(path):
     """Triangles of any mesh file meshio reads; unused points are dropped."""
+    import contextlib
+    import io
+
     import meshio
 
-    mesh = meshio.read(path)
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+        mesh = meshio.read(path)  # meshio prints (and may exit) on a file it cannot read: the caller says why
     blocks = [cb.data for cb in mesh.cells if cb.type == "triangle"]
     if not blocks:
         raise ValueError(f"{path} has no triangle cells")

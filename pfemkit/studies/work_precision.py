@@ -133,6 +133,16 @@ SCHEDULER = re.compile(r"(tcp|tls|inproc|ucx)://[^\s/]+(:\d{1,5})?|[A-Za-z0-9.\-
 """What a ``--scheduler`` address looks like: ``tcp://host:port``, ``tls://host:port`` or ``host:port``."""
 
 
+def check_cluster(scheduler, workers):
+    """Refuse a ``--workers`` count or a ``--scheduler`` address that cannot work, before any work."""
+    from ..errors import PfemkitError
+
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256):
+        raise PfemkitError(f"--workers must be a whole number from 1 to 256, got {workers!r}")
+    if scheduler is not None and not SCHEDULER.fullmatch(scheduler):
+        raise PfemkitError(f"--scheduler {scheduler!r} is not an address like tcp://host:8786 or tls://host:8786")
+
+
 def _client(scheduler, workers, n_members):
     """A Dask client: on an existing scheduler (reached within 10 s) or on a LocalCluster here."""
     from distributed import Client, LocalCluster
@@ -140,8 +150,6 @@ def _client(scheduler, workers, n_members):
     from ..errors import PfemkitError
 
     if scheduler:
-        if not SCHEDULER.fullmatch(scheduler):
-            raise PfemkitError(f"--scheduler {scheduler!r} is not an address like tcp://host:8786 or tls://host:8786")
         try:
             return Client(scheduler, timeout="10s"), None
         except (OSError, TimeoutError, ValueError) as exc:
@@ -259,11 +267,9 @@ def write_study(rows, ref, out, key):
 
 def study(scene_path, key, values, variants, out, *, scheduler=None, workers=None, rerun=False):
     """The whole study; returns ``(rows, reference)``."""
+    check_cluster(scheduler, workers)
     members = family(scene_path, key, values, variants)
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256):
-        from ..errors import PfemkitError
-
-        raise PfemkitError(f"--workers must be a whole number from 1 to 256, got {workers!r}")
+    check_cluster(scheduler, workers)
     rows = execute(members, out, scheduler=scheduler, workers=workers, rerun=rerun)
     ref = add_errors(rows)
     write_study(rows, ref, out, key)
