@@ -135,7 +135,7 @@ def _study(args):
             + ("" if r.get("converged") else f"  FAILED: {r.get('message')}")
         )
     print(f"study.csv and work_precision.png in {args.out}" + (f"; {len(failed)} runs failed" if failed else ""))
-    return 0
+    return 3 if failed else 0  # a member that did not finish is not a result
 
 
 def _bench(args):
