@@ -63,15 +63,23 @@ def structured_mesh(corners, nx, ny):
     return points, orient_ccw(points, tris)
 
 
-def file_mesh(path):
-    """Triangles of any mesh file meshio reads; unused points are dropped."""
+def read_mesh(path):
+    """``meshio.read(path)``, quietly; a ``ValueError`` where meshio would print and exit."""
     import contextlib
     import io
 
     import meshio
 
-    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
-        mesh = meshio.read(path)  # meshio prints (and may exit) on a file it cannot read: the caller says why
+    try:
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            return meshio.read(path)
+    except SystemExit:  # meshio's answer to a file it cannot parse
+        raise ValueError(f"meshio cannot read {path}") from None
+
+
+def file_mesh(path):
+    """Triangles of any mesh file meshio reads; unused points are dropped."""
+    mesh = read_mesh(path)
     blocks = [cb.data for cb in mesh.cells if cb.type == "triangle"]
     if not blocks:
         raise ValueError(f"{path} has no triangle cells")

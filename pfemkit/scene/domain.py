@@ -36,7 +36,7 @@ def read_domain(reader, base_dir):
             reader.fail_key("mesh", str(exc))
         try:
             points, tris = meshing.file_mesh(full)
-        except (Exception, SystemExit) as exc:  # meshio raises many kinds, and exits on some files
+        except Exception as exc:  # meshio raises many kinds (read_mesh turns its exit into one)
             reader.fail_key("mesh", f"cannot read {full}: {type(exc).__name__}: {exc}")
         _check_mesh(reader, points, tris)
         if divisions is not None:

@@ -147,11 +147,16 @@ def claims(rows):
 
 def write_table(rows, out):
     """``comparison.csv`` and ``comparison.md``."""
+    import io
+
+    from ..io.atomic import write_text
+
     cols = list(rows[0])
-    with open(os.path.join(out, "comparison.csv"), "w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=cols, lineterminator="\n")
-        w.writeheader()
-        w.writerows(rows)
+    buffer = io.StringIO()
+    w = csv.DictWriter(buffer, fieldnames=cols, lineterminator="\n")
+    w.writeheader()
+    w.writerows(rows)
+    write_text(os.path.join(out, "comparison.csv"), buffer.getvalue())
     fmt = lambda v: f"{v:.4g}" if isinstance(v, float) else str(v)  # noqa: E731
     lines = ["| quantity | " + " | ".join(r["scene"] for r in rows) + " |", "|---|" + "---|" * len(rows)]
     for c in cols[1:]:
@@ -160,8 +165,7 @@ def write_table(rows, out):
     if checked:
         lines += ["", "| paper's claim | holds here? | evidence |", "|---|---|---|"]
         lines += [f"| {c} | {'yes' if ok else 'no'} | {ev} |" for c, ok, ev in checked]
-    with open(os.path.join(out, "comparison.md"), "w", encoding="utf-8") as fh:
-        fh.write("\n".join(lines) + "\n")
+    write_text(os.path.join(out, "comparison.md"), "\n".join(lines) + "\n")
     return checked
 
 

@@ -124,8 +124,10 @@ def write_figures(records, out, *, picture_steps=None):
 
 
 def _save(plt, fig, path):
+    from ..io.atomic import write_with
+
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
+    write_with(path, lambda tmp: fig.savefig(tmp, dpi=130, format="png"))
     plt.close(fig)
     return path
 

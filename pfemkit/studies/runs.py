@@ -8,6 +8,7 @@ import numpy as np
 
 from ..io.history import History
 from ..io.vtk import read_pvd
+from ..mesh.generate import read_mesh
 
 
 def finished_run(directory: str, scene_hash: str) -> bool:
@@ -83,19 +84,15 @@ class RunRecord:
 
     def frame(self, index=-1):
         """The mesh frame at position ``index`` of the series."""
-        import meshio
-
         t, path = self.frames()[index]
-        m = meshio.read(path)
+        m = read_mesh(path)
         tri = m.cells_dict["triangle"]
         cells = {k: np.asarray(v[0]) for k, v in m.cell_data.items()}
         return Frame(t, m.points[:, :2], tri, cells, {k: np.asarray(v) for k, v in m.point_data.items()})
 
     def tool_outline(self):
         """The tool's vertices ``(V, 2)``, or ``None``."""
-        import meshio
-
         path = os.path.join(self.directory, f"{self.name}_tool.pvd")
         if not os.path.exists(path):
             return None
-        return meshio.read(read_pvd(path)[0][1]).points[:, :2]
+        return read_mesh(read_pvd(path)[0][1]).points[:, :2]

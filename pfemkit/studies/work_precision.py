@@ -231,11 +231,16 @@ def write_study(rows, ref, out, key):
 
     cols = ["variant", key, "n_particles", "n_particles_final", "wall_time", "cutting_force", "force_error",
             "sigma_error", "converged", "reused", "message", "directory"]  # fmt: skip
-    with open(os.path.join(out, "study.csv"), "w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh, lineterminator="\n")
-        w.writerow(cols)
-        for r in rows:
-            w.writerow([r.get("value") if c == key else r.get(c, "") for c in cols])
+    import io
+
+    from ..io.atomic import write_text, write_with
+
+    buffer = io.StringIO()
+    w = csv.writer(buffer, lineterminator="\n")
+    w.writerow(cols)
+    for r in rows:
+        w.writerow([r.get("value") if c == key else r.get(c, "") for c in cols])
+    write_text(os.path.join(out, "study.csv"), buffer.getvalue())
     import matplotlib
 
     matplotlib.use("Agg")
@@ -261,7 +266,7 @@ def write_study(rows, ref, out, key):
     if ref is not None:
         fig.suptitle(f"reference: {ref['variant']} at {key} = {ref['value']:g}", fontsize=9)
     fig.tight_layout()
-    fig.savefig(os.path.join(out, "work_precision.png"), dpi=130)
+    write_with(os.path.join(out, "work_precision.png"), lambda tmp: fig.savefig(tmp, dpi=130, format="png"))
     plt.close(fig)
 
 
