@@ -1,0 +1,213 @@
+"""The mechanisms that make PFEM and A-PFEM what they are, each against an oracle written here.
+
+* the paper's bad-element rule at the tool (§2.2), against a geometric check of its own;
+* A-PFEM's insertion threshold mu against the *initial* area of an element, bracketed;
+* alpha-2's distortion index (eq. 1) from Qhull's Delaunay triangulation, computed anew;
+* the state transfer by increments: exact where nothing changed, bounded by the elements'.
+"""
+
+import os
+
+import numpy as np
+import pytest
+from conftest import block_scene
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import pfemkit
+from pfemkit.mesh.generate import structured_mesh
+from pfemkit.particles import Particles
+from pfemkit.strategies import CloudScale, StepMesh
+from pfemkit.strategies.alpha_shape_2 import AlphaShape2, distortion_indices
+from pfemkit.strategies.gauss_point import GaussPointInsertion
+from pfemkit.tool import RigidTool
+from pfemkit.transfer import increments_to_particles
+
+SQUARE = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+
+
+def _square_tool():
+    return RigidTool(SQUARE, rake_angle=None, clearance_angle=None, edge_radius=0.0, depth_of_cut=None)
+
+
+# -- the bad-element rule ------------------------------------------------------------------------
+
+
+def _distance_to_square(p):
+    """Signed distance to the unit square (negative inside), computed directly."""
+    d = np.maximum(np.abs(p - 0.5) - 0.5, 0.0)
+    outside = np.linalg.norm(d, axis=1)
+    inside = np.minimum.reduce([p[:, 0], p[:, 1], 1 - p[:, 0], 1 - p[:, 1]])
+    return np.where(outside > 0, outside, -inside)
+
+
+def test_an_element_spanning_the_tool_corner_is_dropped_and_its_neighbours_kept():
+    tool = _square_tool()
+    points = np.array([[0.0, 0.2], [0.2, 0.0], [-0.05, -0.05], [-0.3, 0.1], [0.1, -0.3]])
+    triangles = np.array([[0, 2, 1], [0, 3, 2], [1, 2, 4]])  # the corner's element, and one outside on each side
+    np.testing.assert_array_equal(tool.overlapping_elements(points, triangles, 1e-9), [True, False, False])
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(
+        st.tuples(st.floats(-0.3, 1.3), st.floats(-0.3, 1.3)).map(list) | st.sampled_from([[0.0, 0.3], [0.7, 0.0]]),
+        min_size=3,
+        max_size=3,
+    )
+)
+def test_the_bad_element_rule_matches_its_definition(corners):
+    """Two nodes within the tolerance of the outline (or inside) and the centroid inside: bad."""
+    tool = _square_tool()
+    pts = np.array(corners, dtype=float)
+    tolerance = 0.02
+    on = _distance_to_square(pts) <= tolerance
+    centroid = pts.mean(axis=0)
+    centroid_inside = bool(np.all((centroid > 0.0) & (centroid < 1.0)))
+    expected = on.sum() >= 2 and centroid_inside
+    assert bool(tool.overlapping_elements(pts, np.array([[0, 1, 2]]), tolerance)[0]) == expected
+
+
+def test_a_cutting_run_drops_bad_elements_and_writes_none():
+    scene = pfemkit.load_scene(
+        os.path.join(os.path.dirname(__file__), "..", "examples", "cutting_pfem_alpha1.toml"),
+        ["time.steps=30", "time.t_end=0.3", "output.vtk=false"],
+    )
+    result = pfemkit.simulate(scene)
+    dropped = result.history["n_dropped_elements"]
+    assert dropped.sum() > 0  # the rounded edge makes the paper's bad elements in a cut
+    tool = scene.tool
+    x, tri = result.particles.x, result.triangles
+    on = np.abs(tool.closest(x).signed_distance) <= 0.1 * CloudScale.of(scene.domain.points).h_mean
+    bad = (on[tri].sum(axis=1) >= 2) & tool.contains(x[tri].mean(axis=1))
+    assert not bad.any()  # no element of the last mesh is one
+
+
+# -- A-PFEM's insertion rule -----------------------------------------------------------------------
+
+
+def _grown_mesh(start_ratio, end_ratios):
+    """Unit-cell grid whose elements start at ``start_ratio`` and end at ``end_ratios`` x their initial area."""
+    pts, tri = structured_mesh([(0, 0), (3, 0), (3, 3), (0, 3)], 3, 3)
+    particles = Particles.at_rest(pts, tri)  # reference (initial) area 0.5 everywhere
+    reference = 0.5
+    m = len(tri)
+    ends = np.resize(np.asarray(end_ratios, dtype=float), m)
+    state = np.zeros((m, 6))
+    mesh = StepMesh(
+        pts,
+        pts,
+        tri,
+        np.full(m, start_ratio * reference),
+        ends * reference,
+        state,
+        np.zeros(0, int),
+        CloudScale.of(pts),
+    )
+    return particles, mesh, ends
+
+
+@pytest.mark.parametrize("start_ratio", [1.0, 1.02, 0.97])
+def test_insertion_compares_with_the_initial_area_not_the_steps_start(start_ratio):
+    particles, mesh, ends = _grown_mesh(start_ratio, [1.0299, 1.0301, 1.02, 1.05])
+    refiner = GaussPointInsertion(mu=1.03, min_distance=0.0)
+    grown = refiner.grown(particles, mesh)
+    np.testing.assert_array_equal(np.sort(grown), np.flatnonzero(ends > 1.03))
+    assert set(np.flatnonzero(ends == 1.0299)).isdisjoint(grown)
+
+
+def test_the_cap_keeps_the_elements_that_grew_most():
+    ratios = np.array([1.031, 1.2, 1.05, 1.1, 1.04, 1.3, 1.0, 1.035])
+    particles, mesh, ends = _grown_mesh(1.0, ratios)
+    refined = GaussPointInsertion(mu=1.03, min_distance=0.0, max_particles=len(particles) + 3).refine(particles, mesh)
+    largest = np.argsort(-ends, kind="stable")[:3]
+    expected = particles.x[mesh.triangles[largest]].mean(axis=1)
+    got = refined.x[len(particles) :]
+    assert len(got) == 3
+    np.testing.assert_allclose(np.sort(got, axis=0), np.sort(expected, axis=0), atol=1e-14)
+
+
+# -- alpha-2, eq. (1) --------------------------------------------------------------------------------
+
+
+def _eq1_from_qhull(points):
+    """``{sorted triangle: alpha_e}`` by eq. (1) over Qhull's Delaunay triangulation, written out here."""
+    from scipy.spatial import Delaunay
+
+    simplices = Delaunay(points).simplices
+    p = points[simplices]
+    edges = np.stack([np.linalg.norm(p[:, i] - p[:, (i + 1) % 3], axis=1) for i in range(3)], axis=1)
+    h_e = edges.min(axis=1)
+    around = {}
+    for e, tri in enumerate(simplices):
+        for node in tri:
+            around.setdefault(int(node), []).append(h_e[e])
+    h_n = {node: sum(v) / len(v) for node, v in around.items()}
+    out = {}
+    for e, tri in enumerate(simplices):
+        a, b, c = sorted(edges[e], reverse=True)
+        # Heron's formula in Kahan's stable order (slivers at the hull would lose digits otherwise)
+        area = 0.25 * np.sqrt(max((a + (b + c)) * (c - (a - b)) * (c + (a - b)) * (a + (b - c)), 0.0))
+        r_e = a * b * c / (4.0 * area)
+        h_ave = sum(h_n[int(n)] for n in tri) / 3.0
+        out[tuple(sorted(int(n) for n in tri))] = r_e / h_ave
+    return out
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10**6), n=st.integers(12, 60), spread=st.floats(0.05, 0.45))
+def test_alpha2_distortion_index_is_equation_1(seed, n, spread):
+    rng = np.random.default_rng(seed)
+    side = int(np.ceil(np.sqrt(n)))
+    grid = np.array([[i, j] for i in range(side) for j in range(side)], dtype=float)
+    points = grid + rng.uniform(-spread, spread, grid.shape)  # non-uniform: mean and median differ
+    from pfemkit.strategies.delaunay import delaunay
+
+    triangles = delaunay(points)
+    oracle = _eq1_from_qhull(points)
+    keys = [tuple(sorted(t)) for t in triangles.tolist()]
+    if set(keys) != set(oracle):  # cocircular quadruples: the two triangulations may differ
+        return
+    ours = distortion_indices(points, triangles)
+    expected = np.array([oracle[k] for k in keys])
+    # the area of a sliver is ill-conditioned in its coordinates: relative error ~ eps alpha_e^2
+    np.testing.assert_array_less(np.abs(ours - expected), 1e-12 * expected * np.maximum(1.0, expected**2))
+    kept = AlphaShape2(alpha=1.0).detect(points, CloudScale.of(points)).triangles
+    assert {tuple(sorted(t)) for t in kept.tolist()} == {k for k, v in oracle.items() if v <= 1.0}
+
+
+# -- the state transfer ---------------------------------------------------------------------------------
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 10**6), uniform=st.booleans())
+def test_transfer_of_increments_is_exact_for_a_uniform_change_and_bounded_otherwise(seed, uniform):
+    rng = np.random.default_rng(seed)
+    pts, tri = structured_mesh([(0, 0), (1, 0), (1, 1), (0, 1)], 4, 3)
+    pts = pts + rng.uniform(-0.03, 0.03, pts.shape)
+    areas = np.abs(rng.uniform(0.5, 1.5, len(tri)))
+    increments = np.full((len(tri), 2), 0.7) if uniform else rng.normal(size=(len(tri), 2))
+    got = increments_to_particles(tri, areas, increments, len(pts))
+    if uniform:
+        np.testing.assert_allclose(got, 0.7, rtol=1e-14)
+    for node in range(len(pts)):
+        mine = np.flatnonzero((tri == node).any(axis=1))
+        expected = (areas[mine, None] * increments[mine]).sum(axis=0) / areas[mine].sum()
+        np.testing.assert_allclose(got[node], expected, rtol=1e-12, atol=1e-14)  # the area-weighted mean
+
+
+def test_a_step_without_plastic_flow_leaves_a_nonuniform_state_exactly_as_it_was(steel):
+    """Transfer by increments: a particle's alpha changes only where the material flowed."""
+    from pfemkit.loop.parts import Parts
+    from pfemkit.loop.solve_step import solve_step
+
+    scene = pfemkit.load_scene(block_scene(steel, steps=1, top=-1e-5))  # far below yield: elastic
+    parts = Parts.of(scene)
+    particles = parts.initial_particles()
+    alpha = np.random.default_rng(3).uniform(0.0, 0.5, len(particles))
+    state = particles.state.copy()
+    state[:, 5] = alpha
+    outcome = solve_step(parts, particles.updated(state=state), scene.domain.triangles, 0.0, 1.0)
+    np.testing.assert_array_equal(outcome.particles.alpha, alpha)  # a transfer of totals would smooth it
+    # while the elastic state did change, by the step's increments
+    assert np.abs(outcome.particles.state[:, 1] - state[:, 1]).max() > 1e-9
