@@ -6,7 +6,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -49,17 +48,20 @@ def test_same_scene_twice_gives_identical_history(uninterrupted, tmp_path):
 def test_sigterm_then_resume_matches_an_uninterrupted_run(uninterrupted, tmp_path):
     out = tmp_path / "killed"
     history = out / "history.csv"
+    import fcntl
+
+    # -v logs every step's Newton line to stderr; with the pipe shrunk to one page the run blocks
+    # once the test stops reading, so it cannot finish before the signal however fast the machine
     proc = subprocess.Popen(
-        [sys.executable, "-m", "pfemkit.cli", "run", SCENE, "--out", str(out), "--quiet"],
-        stdout=subprocess.PIPE,
+        [sys.executable, "-m", "pfemkit.cli", "run", SCENE, "--out", str(out), "--quiet", "-v"],
+        stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
     )
-    deadline = time.monotonic() + 300
-    while time.monotonic() < deadline and proc.poll() is None:
+    fcntl.fcntl(proc.stderr.fileno(), getattr(fcntl, "F_SETPIPE_SZ", 1031), 4096)
+    for _ in proc.stderr:
         if history.exists() and len(history.read_text().splitlines()) > 8:  # header + 8 steps
             break
-        time.sleep(0.05)
     assert proc.poll() is None, "the run ended before it could be interrupted"
     proc.send_signal(signal.SIGTERM)
     _, stderr = proc.communicate(timeout=120)

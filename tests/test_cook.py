@@ -1,7 +1,12 @@
-"""Cook's membrane, nearly incompressible neo-Hookean (set-up in shared/reading-notes.md).
+"""Cook's membrane, nearly incompressible neo-Hookean, plane strain.
 
-Reference: top-right corner vertical displacement 6.9083 (Elguedj et al.
-2008, 128x128 mesh). At 32 elements per side the locking-free formulations
+Set-up: vertices (0,0), (48,44), (48,60), (0,44); left edge clamped; total
+vertical shear force 100 on the right edge; mu = 80.1938, kappa = 40.0942e4.
+Reference: top-right corner vertical displacement 6.9083 (T. Elguedj,
+Y. Bazilevs, V. M. Calo, T. J. R. Hughes, "B-bar and F-bar projection methods
+for nearly incompressible linear and non-linear elasticity and plasticity
+using higher-order NURBS elements", Comput. Methods Appl. Mech. Engrg. 197
+(2008) 2732-2762; 128x128 mesh). At 32 elements per side the locking-free formulations
 must be within 2 %; plain P1 locks and must fall far short.
 """
 

@@ -34,7 +34,7 @@ def test_tool_force_balances_the_driven_boundary(short_run):
     assert loaded.sum() >= 15  # contact from t = 0.05 on
     # reaction = force the support exerts on the workpiece = minus the force the workpiece exerts on it
     err = np.linalg.norm(force - reaction, axis=1)[loaded] / np.linalg.norm(force, axis=1)[loaded]
-    assert err.max() < 0.01
+    assert err.max() < 1e-8  # equilibrium to the Newton tolerance (1e-9 relative; measured 2e-11)
     assert np.all(h["tool_force_x"][loaded] > 0)  # the cutting force points along the cutting direction
 
 
@@ -121,7 +121,8 @@ def test_example_forms_a_chip(tmp_path):
     # frictionless contact on the rake face alone: the force is normal to it, Ft / Fc = -tan(rake)
     steady = h["time"] > first_contact + 0.5 * cut_length
     ratio = h["tool_force_y"][steady].mean() / h["tool_force_x"][steady].mean()
-    assert ratio == pytest.approx(-np.tan(np.radians(scene.tool.rake_angle)), rel=0.01)
+    # holds to round-off (measured: 13 digits) while only the rake face touches the chip
+    assert ratio == pytest.approx(-np.tan(np.radians(scene.tool.rake_angle)), rel=1e-10)
 
 
 def test_a_mesh_piece_cut_loose_from_the_base_is_not_solved():

@@ -20,11 +20,16 @@ def _params():
         yield pytest.param(name, marks=[pytest.mark.slow] if slow else [], id=name)
 
 
+# the measured outcome of every case (docs/robustness.md): a regression to a clean stop fails
+STOPS = {"E/sigma_Y = 1e6", "dt x 100 (one step of 1 mm)"}
+
+
 @pytest.mark.parametrize("name", list(_params()))
 def test_case_converges_or_stops_cleanly(name, tmp_path):
     import meshio
 
     result, row = matrix.run_case(name, out=tmp_path / "run")
+    assert result.converged == (name not in STOPS), result.message
     if not result.converged:
         assert "is the floor" in result.message, result.message  # stopped by the step controller
         assert (tmp_path / "run" / "checkpoint.npz").is_file()

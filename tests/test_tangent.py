@@ -22,7 +22,19 @@ def _fd_error(system, z, scale):
         e = np.zeros_like(z)
         e[i] = h
         Kfd[:, i] = (system.evaluate(z + e, False).force - system.evaluate(z - e, False).force) / (2 * h)
-    return np.max(np.abs(K - Kfd)) / np.max(np.abs(K))
+    # each block (uu, up, pu, pp) against its own scale: a wrong K_pp must not hide behind a large K_uu
+    n_u = system.n_u
+    blocks = [(slice(0, n_u), slice(0, n_u))]
+    if K.shape[0] > n_u:
+        rest = slice(n_u, None)
+        blocks += [(slice(0, n_u), rest), (rest, slice(0, n_u)), (rest, rest)]
+    errors = []
+    for rows, cols in blocks:
+        exact, approx = K[rows, cols], Kfd[rows, cols]
+        size = max(np.max(np.abs(exact)), np.max(np.abs(approx)))
+        if size > 0:
+            errors.append(np.max(np.abs(exact - approx)) / size)
+    return max(errors)
 
 
 @pytest.mark.parametrize(
