@@ -56,3 +56,12 @@ def test_scaling_exponent_of_another_key():
     ]
     assert bench.scaling_exponent(summaries) == pytest.approx(0.0, abs=1e-12)
     assert bench.scaling_exponent(summaries, "step_time_after_first") == pytest.approx(1.0, abs=1e-12)
+
+
+def test_iteration_histogram_of_known_counts():
+    from pfemkit.io.records import iteration_statistics
+
+    # five steps: the median is the third, the 95th percentile 80 % of the way from 4 to 100
+    stats = iteration_statistics([4, 1, 100, 3, 2])
+    assert stats == {"mean": 22.0, "median": 3.0, "p95": pytest.approx(80.8, rel=1e-12), "max": 100}
+    assert iteration_statistics([]) == {}

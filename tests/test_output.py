@@ -106,3 +106,16 @@ def test_progress_eta_counts_only_the_steps_of_this_process(monkeypatch):
     bar(81, 100, 0.81, {"newton_iterations": 5})  # resumed after step 80: one step in 10 s
     bar(90, 100, 0.90, {"newton_iterations": 5})  # ten steps in 20 s, ten to go
     assert out.getvalue().strip().endswith("elapsed 20.0s eta 20.0s")
+
+
+def test_summary_has_the_newton_iteration_histogram(tmp_path):
+    import json
+
+    from conftest import STEEL, block_scene
+
+    import pfemkit
+
+    result = pfemkit.simulate(block_scene(STEEL, steps=3, top=-0.02), tmp_path / "o")
+    recorded = json.loads((tmp_path / "o" / "summary.json").read_text())["newton_iterations"]
+    per_step = result.history["newton_iterations"] + result.history["newton_failed"]
+    assert recorded["max"] == int(per_step.max()) and recorded["median"] == float(np.median(per_step))

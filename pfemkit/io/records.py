@@ -82,6 +82,19 @@ smallest substep (a finished run whose message says where), interrupted (SIGINT,
 FINISHED = ("converged", "stopped")
 
 
+def iteration_statistics(per_step) -> dict:
+    """Mean, median, 95th percentile and largest of Newton iterations per step (``{}`` for no step)."""
+    counts = np.asarray(per_step, dtype=float)
+    if counts.size == 0:
+        return {}
+    return {
+        "mean": float(counts.mean()),
+        "median": float(np.median(counts)),
+        "p95": float(np.percentile(counts, 95)),
+        "max": int(counts.max()),
+    }
+
+
 def write_summary(out, scene, history, particles, triangles, status, message, wall):
     """Write ``summary.json`` atomically; ``status`` is one of :data:`STATUSES`."""
     from ..fem.linear import solver_name
@@ -108,5 +121,9 @@ def write_summary(out, scene, history, particles, triangles, status, message, wa
         },
         "linear_solver": solver_name(scene.solver.linear),
         "final_time": float(history["time"][-1]) if len(history) else 0.0,
+        # per step, the iterations of attempts that were cut back included (each one is a factorisation)
+        "newton_iterations": iteration_statistics(
+            history["newton_iterations"] + history["newton_failed"] if len(history) else []
+        ),
     }
     write_text(os.path.join(out, "summary.json"), json.dumps(summary, indent=2) + "\n")

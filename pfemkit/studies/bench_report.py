@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from ..io.records import iteration_statistics
 from ..timing import STEP_PHASES
 
 # every phase but the whole solve, which its parts subdivide
@@ -27,6 +28,7 @@ def summarize(result):
         "step_time_after_first": float(np.mean(later)) if later else None,
         "newton_per_step": mean("newton_iterations"),
         "newton_failed_per_step": mean("newton_failed"),
+        "newton_histogram": iteration_statistics([r["newton_iterations"] for r in rows]),
         "floor": mean("floor"),
         "delaunay": mean("delaunay"),
         "factor_solve": mean("factor_solve"),
@@ -46,6 +48,9 @@ def format_summary(s):
         f"  {s['scene']}: {s['n_particles']} particles, {s['n_elements']} elements, {s['steps']} steps, "
         f"{s['newton_per_step']:.1f} Newton iterations per step ({s['newton_failed_per_step']:.1f} of them in "
         f"attempts cut back), peak memory {s['peak_memory_mb']:.0f} MB",
+        "    Newton iterations per step: median {median:.0f}, 95th percentile {p95:.0f}, max {max}".format(
+            **(s["newton_histogram"] or {"median": 0, "p95": 0, "max": 0})
+        ),
         "    phase            ms/step",
     ]
     for p, v in s["phases"].items():
@@ -62,13 +67,17 @@ def format_summary(s):
 def markdown_table(document):
     """The benchmark document as two Markdown tables (totals, then the phases in ms per step)."""
     scenes = [s for s in document["scenes"] if not s["error"]]
-    head = "| scene | particles | steps | Newton its/step (cut back) | step (ms) | floor (ms) | step / floor | peak memory (MB) |"
-    lines = [head, "|---|---|---|---|---|---|---|---|"]
+    head = (
+        "| scene | particles | steps | Newton its/step (cut back) | median / p95 / max | step (ms) | floor (ms) "
+        "| step / floor | peak memory (MB) |"
+    )
+    lines = [head, "|---|---|---|---|---|---|---|---|---|"]
     for s in scenes:
+        hist = s.get("newton_histogram") or {"median": 0, "p95": 0, "max": 0}
         lines.append(
             f"| {s['scene']} | {s['n_particles']} | {s['steps']} | {s['newton_per_step']:.1f} "
-            f"({s['newton_failed_per_step']:.1f}) | {1e3 * s['step_time']:.0f} | {1e3 * s['floor']:.0f} | "
-            f"{s['ratio']:.2f} | {s['peak_memory_mb']:.0f} |"
+            f"({s['newton_failed_per_step']:.1f}) | {hist['median']:.0f} / {hist['p95']:.0f} / {hist['max']} "
+            f"| {1e3 * s['step_time']:.0f} | {1e3 * s['floor']:.0f} | {s['ratio']:.2f} | {s['peak_memory_mb']:.0f} |"
         )
     phases = list(scenes[0]["phases"]) if scenes else []
     lines += ["", "| ms per step | " + " | ".join(s["scene"] for s in scenes) + " |"]
