@@ -58,8 +58,12 @@ def history_digest(history: History, rows: int) -> str:
     return hashlib.sha256(head.to_csv().encode("utf-8")).hexdigest()
 
 
-def save_checkpoint(out: str, checkpoint: Checkpoint) -> None:
-    """Write ``checkpoint`` to ``out/checkpoint.npz`` atomically (``history.csv`` must already hold its rows)."""
+def save_checkpoint(out: str, checkpoint: Checkpoint, digest: str | None = None) -> None:
+    """Write ``checkpoint`` to ``out/checkpoint.npz`` atomically (``history.csv`` must already hold its rows).
+
+    ``digest`` is :func:`history_digest` of the checkpoint's history if the caller keeps it
+    (:attr:`~pfemkit.io.history.HistoryWriter.digest`: a run's step then costs no pass over the history).
+    """
     arrays = {f"particles_{k}": getattr(checkpoint.particles, k) for k in _PARTICLE_FIELDS}
     rows = len(checkpoint.history)
     meta = {
@@ -69,7 +73,7 @@ def save_checkpoint(out: str, checkpoint: Checkpoint) -> None:
         "series": checkpoint.series,
         "history_columns": checkpoint.history.columns,
         "history_rows": rows,
-        "history_digest": history_digest(checkpoint.history, rows),
+        "history_digest": digest if digest is not None else history_digest(checkpoint.history, rows),
     }
     buffer = io.BytesIO()
     np.savez(

@@ -1,6 +1,7 @@
 """The per-step history: an in-memory table and its ``history.csv`` writer."""
 
 import csv
+import hashlib
 import io
 import re
 
@@ -76,6 +77,7 @@ class HistoryWriter:
         self.path = path
         self.history = history
         self._written = None  # rows in the file, once this writer has written it
+        self._digest = None  # sha256 of the file's text, kept up to date as it grows
 
     def __enter__(self):
         return self
@@ -84,10 +86,19 @@ class HistoryWriter:
         """Bring the file up to date with the history."""
         rows = len(self.history.rows)
         if self._written is None or rows < self._written:
-            write_text(self.path, self.history.to_csv())
+            text = self.history.to_csv()
+            write_text(self.path, text)
+            self._digest = hashlib.sha256(text.encode("utf-8"))
         elif rows > self._written:
-            append_text(self.path, self.history.csv_rows(self._written))
+            text = self.history.csv_rows(self._written)
+            append_text(self.path, text)
+            self._digest.update(text.encode("utf-8"))
         self._written = rows
+
+    @property
+    def digest(self):
+        """The sha256 (hex) of the file as written so far (what a checkpoint records), in O(1)."""
+        return self._digest.hexdigest() if self._digest is not None else None
 
     def __exit__(self, *exc):
         if self.history.columns:

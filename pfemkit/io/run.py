@@ -150,7 +150,7 @@ class RunOutput:
             series=self.series.state() if self.series else {},
             wall_time=wall_time,
         )
-        save_checkpoint(self.out, saved)
+        save_checkpoint(self.out, saved, self._writer.digest if self._writer and len(self.history) else None)
 
     def __exit__(self, kind, exc, traceback) -> bool:
         if exc is not None:  # interrupted or crashed: say so in the summary, keep the files
