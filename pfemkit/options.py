@@ -67,3 +67,13 @@ def boolean(name: str, value: object) -> bool:
     if not isinstance(value, bool):
         raise ValueError(f"{name} must be true or false, got {value!r}")
     return value
+
+
+def suggestion(unknown: str, valid) -> str:
+    """``"; did you mean 'x'? valid keys here: ..."`` for an unknown key among ``valid``."""
+    import difflib
+
+    valid = sorted(valid)
+    close = difflib.get_close_matches(unknown, valid, n=1, cutoff=0.6)
+    hint = f"; did you mean '{close[0]}'?" if close else ""
+    return hint + (f" valid keys here: {', '.join(valid)}" if valid else " (this table takes no keys)")

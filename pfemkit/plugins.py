@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from .errors import SceneError
+from .options import suggestion
 from .registry import Entry, PluginError, Registry
 from .strategies.base import BoundaryDetector, ContactModel, Refiner, Remesher
 
@@ -151,8 +152,7 @@ def spec(kind: str, value: Any, path: str, *, name_key: str = "kind") -> PartSpe
     accepted = _keyword_options(constructor)
     for k in options:
         if accepted is not None and k not in accepted:
-            allowed = ", ".join(sorted(accepted)) or "none"
-            raise SceneError(f"{path}.{k}", f"unknown option of {registry.kind} {name!r}; allowed: {allowed}")
+            raise SceneError(f"{path}.{k}", f"unknown option of {registry.kind} {name!r}" + suggestion(k, accepted))
     return PartSpec(kind, name, options, path, registry.entry(name).distribution)
 
 

@@ -145,3 +145,21 @@ def test_existing_output_is_not_overwritten(tmp_path):
     assert main(["run", write(tmp_path, GOOD), "--out", str(out), "--quiet"]) == 2
     assert (out / "history.csv").read_text() == "precious\n"
     assert os.path.exists(out / "history.csv")
+
+
+@pytest.mark.parametrize(
+    "override, key, suggested, listed",
+    [
+        ("material.yeild_stress=450.0", "material.yeild_stress", "yield_stress", "hardening_modulus"),
+        ("time.step=10", "time.step", "steps", "amplitude"),
+        ("solver.max_iter=3", "solver.max_iter", "max_iterations", "line_search"),
+    ],
+)
+def test_an_unknown_key_names_the_closest_valid_one_and_all_of_them(tmp_path, capsys, override, key, suggested, listed):
+    scene = copy.deepcopy(GOOD)
+    scene["material"] = {"model": "j2", "E": 210e3, "nu": 0.3, "yield_stress": 450.0}
+    code = main(["validate", write(tmp_path, scene), "--set", override])
+    err = capsys.readouterr().err
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert f"'{key}'" in err and f"did you mean '{suggested}'?" in err
+    assert listed in err  # every valid key of the table, not only those the scene used

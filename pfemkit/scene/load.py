@@ -172,7 +172,7 @@ def _linear_solver(reader, default):
 
 
 def _solver(reader):
-    if reader.has("max_penetration"):
+    if "max_penetration" in reader.data:  # not has(): it is no longer a key of this table
         reader.fail_key(
             "max_penetration",
             'is an option of the contact model: strategies.contact = { kind = "node-to-surface", max_penetration = ... }',

@@ -10,7 +10,7 @@ import math
 import numbers
 
 from ..errors import SceneError
-from ..options import violated_bound
+from ..options import suggestion, violated_bound
 
 MISSING = object()
 
@@ -38,6 +38,7 @@ class TableReader:
         self.data = data
         self.path = path
         self._used = set()
+        self._asked = set()  # every key an accessor looked for, present or not: the table's valid keys
 
     # -- helpers -------------------------------------------------------------
     def key_path(self, key):
@@ -54,12 +55,14 @@ class TableReader:
 
     def has(self, key):
         """Whether ``key`` is present (marks it as known)."""
+        self._asked.add(key)
         if key in self.data:
             self._used.add(key)
             return True
         return False
 
     def _get(self, key, default):
+        self._asked.add(key)
         if key in self.data:
             self._used.add(key)
             return self.data[key]
@@ -145,8 +148,7 @@ class TableReader:
         """Reject keys nobody read."""
         unknown = [k for k in self.data if k not in self._used]
         if unknown:
-            allowed = ", ".join(sorted(self._used)) or "none here"
-            self.fail_key(unknown[0], f"unknown key (known keys read here: {allowed})")
+            self.fail_key(unknown[0], "unknown key" + suggestion(str(unknown[0]), self._asked))
 
 
 def check_number(value, path, *, gt=None, ge=None, lt=None, le=None):
