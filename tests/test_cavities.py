@@ -7,12 +7,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial import Delaunay
+from test_mechanisms import _eq1_from_qhull
 
 from pfemkit.mesh.quality import spurious_holes
 from pfemkit.mesh.topology import triangle_areas
 from pfemkit.strategies import CloudScale
 from pfemkit.strategies.alpha_shape_1 import AlphaShape1
-from pfemkit.strategies.alpha_shape_2 import AlphaShape2, distortion_indices
+from pfemkit.strategies.alpha_shape_2 import AlphaShape2
 from pfemkit.strategies.cavities import enclosed_cavities
 from pfemkit.strategies.delaunay import delaunay
 
@@ -93,7 +94,9 @@ def test_alpha2_fills_exactly_the_cavities_a_flood_fill_finds(seed, n, alpha, li
     pts = np.random.default_rng(seed).random((n, 2))
     scale = CloudScale.of(pts)
     qhull = Delaunay(pts)
-    keep = distortion_indices(pts, qhull.simplices) <= alpha
+    # eq. (1) computed in the test, from Qhull, not by the code under test
+    index = _eq1_from_qhull(pts)
+    keep = np.array([index[tuple(sorted(t))] <= alpha for t in qhull.simplices.tolist()])
     oracle = keep | _oracle_cavities(pts, qhull.simplices, qhull.neighbors, keep, limit * scale.h_mean**2)
     expected = {tuple(sorted(s)) for s in qhull.simplices[oracle].tolist()}
     shape = AlphaShape2(alpha=alpha, fill_cavities=limit).detect(pts, scale)

@@ -2,6 +2,7 @@
 
 import csv
 import io
+import json
 import os
 import signal
 import subprocess
@@ -167,3 +168,77 @@ def test_substeps_halve_on_failure_and_grow_back():
     assert lengths[2] == 0.5 and np.isclose(lengths.sum(), 1.0)
     assert outcome.substeps == len(accepted) and np.isclose(outcome.dt_min, 0.0025)
     assert outcome.iterations == 2 * len(accepted)
+
+
+def _interrupted_then_resumed(scene, out, at_step):
+    """Run ``scene`` into ``out``, stop it by an interrupt after ``at_step``, resume it to the end."""
+    import pfemkit as api
+
+    def stop(step, steps, t, row):
+        if step == at_step:
+            raise KeyboardInterrupt("test")
+
+    with pytest.raises(KeyboardInterrupt):
+        api.simulate(scene, out, progress=stop)
+    assert api.load_scene(scene).time.steps > len(History.read_csv(out / "history.csv"))
+    return api.simulate(scene, out, resume=True)
+
+
+def _same_run(a_dir, b_dir, name):
+    import meshio
+
+    a, b = History.read_csv(a_dir / "history.csv"), History.read_csv(b_dir / "history.csv")
+    keep = [c for c in a.columns if not c.startswith("time_") and not c.endswith("wall_time")]
+    assert a.columns == b.columns and len(a) == len(b)
+    for c in keep:
+        assert np.array_equal(a[c], b[c]), c
+    last_a, last_b = read_pvd(a_dir / f"{name}.pvd")[-1][1], read_pvd(b_dir / f"{name}.pvd")[-1][1]
+    ma, mb = meshio.read(last_a), meshio.read(last_b)
+    assert np.array_equal(ma.points, mb.points)
+    for key in ma.point_data:
+        assert np.array_equal(ma.point_data[key], mb.point_data[key]), key
+
+
+@pytest.mark.parametrize(
+    "example, extra",
+    [
+        ("cutting_apfem_alpha2.toml", []),  # inserted particles: appended ids and reference areas
+        (
+            "cutting_pfem_alpha1.toml",
+            [
+                'strategies.contact={ kind = "node-to-surface", method = "augmented-lagrangian", penalty = 1.0,'
+                " penetration_tolerance = 1e-4 }"
+            ],
+        ),
+    ],
+)
+def test_resume_continues_exactly_with_insertion_and_augmented_contact(tmp_path, example, extra):
+    import pfemkit as api
+
+    path = os.path.join(os.path.dirname(__file__), "..", "examples", example)
+    scene = api.load_scene(path, ["time.steps=12", "time.t_end=0.12", "output.every=4", *extra])
+    whole = api.simulate(scene, tmp_path / "whole")
+    assert whole.converged
+    resumed = _interrupted_then_resumed(scene, tmp_path / "resumed", at_step=6)
+    assert resumed.converged
+    if "apfem" in example:
+        assert whole.history["n_inserted"].sum() > 0
+    else:
+        assert whole.history["augmentations"].sum() > 0
+    _same_run(tmp_path / "whole", tmp_path / "resumed", scene.name)
+
+
+def test_a_run_the_solver_stopped_resumes_with_other_solver_options(tmp_path):
+    """Exit 3 keeps a resumable run; [solver] may change on resume (e.g. more cutbacks)."""
+    import pfemkit as api
+
+    path = os.path.join(os.path.dirname(__file__), "..", "examples", "cutting_pfem_alpha1.toml")
+    short = ["time.steps=8", "time.t_end=0.08"]
+    strict = api.simulate(
+        api.load_scene(path, [*short, "solver.max_iterations=3", "solver.max_cutbacks=0"]), tmp_path / "o"
+    )
+    assert not strict.converged and "is the floor" in strict.message
+    done = len(strict.history)
+    assert json.loads((tmp_path / "o" / "summary.json").read_text())["status"] == "stopped"
+    resumed = api.simulate(api.load_scene(path, short), tmp_path / "o", resume=True)
+    assert resumed.converged and len(resumed.history) == 8 and done < 8  # from the stopped run's checkpoint

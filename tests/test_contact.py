@@ -88,3 +88,36 @@ def test_penalty_penetration_is_force_over_stiffness():
     assert pens[1] == pytest.approx(pens[0], rel=0.01)
     assert pens[2] == pytest.approx(pens[1], rel=1e-4)
     assert forces[2] == pytest.approx(forces[1], rel=1e-4)
+
+
+def test_a_block_sliding_under_a_punch_carries_coulomb_friction():
+    """Pressed up into a fixed punch and moved sideways, the block slides: F_x = mu F_y on the tool."""
+    punch = [[0.55, 1.0], [1.45, 1.0], [1.45, 1.5], [0.55, 1.5]]
+    mu = 0.3
+    scene = _block(None, punch, {"kind": "node-to-surface", "penalty": 1e4, "friction": mu})
+    scene["boundary"][0]["displacement"] = [0.05, 0.01]  # 0.0125 of slip a step: sliding (delta = 1e-4)
+    result = pfemkit.simulate(scene)
+    assert result.converged
+    fx, fy = result.history["tool_force_x"], result.history["tool_force_y"]
+    assert np.all(fy > 0)
+    # the friction on the block opposes its motion (+x), so it drags the punch along +x
+    np.testing.assert_allclose(fx / fy, mu, rtol=1e-3)
+    np.testing.assert_allclose(fx, result.history["reaction_base_x"], rtol=1e-6)  # and the base holds it
+
+
+def test_the_regularised_friction_law_below_and_at_full_sliding():
+    """One node pressed 0.01 into a face: f_T = -mu f_N s / sqrt(s^2 + delta^2) along the face."""
+    tool = RigidTool(SQUARE, rake_angle=None, clearance_angle=None, edge_radius=0.0, depth_of_cut=None)
+    model = NodeToSurface(penalty=10.0, friction=0.4, slip_regularization=1e-3)
+    x_n = np.array([[0.5, 0.99]])
+    step = model.begin_step(tool, x_n, np.arange(1), motion=1.0, scale=CloudScale(0.1, 0.1), modulus=1000.0)
+    delta = 1e-3 * 0.1
+    f_normal = 10.0 * 1000.0 * 0.01
+    for shift in (0.1 * delta, delta, 100 * delta):
+        x = x_n + np.array([[shift, 0.0]])
+        slip = x[0, 0] - x_n[0, 0]  # the shift as the positions carry it
+        f = step.forces(x)[0]
+        assert f[1] == pytest.approx(f_normal, rel=1e-12)
+        # the top face's tangent is (-1, 0): the friction opposes the slip along +x
+        assert f[0] == pytest.approx(-0.4 * f_normal * slip / np.hypot(slip, delta), rel=1e-12)
+        assert abs(f[0]) <= 0.4 * f[1]  # never beyond Coulomb's cone
