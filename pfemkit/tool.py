@@ -185,10 +185,8 @@ class RigidTool:
         boundary (within ``tolerance`` of it, or inside) and its centroid
         lies inside the tool.
         """
-        if len(triangles) == 0:
-            return np.zeros(0, dtype=bool)
-        used = np.unique(triangles)
-        on = np.zeros(len(points), dtype=bool)
-        on[used] = self.closest(points[used]).signed_distance <= tolerance
-        centroid_in = self.contains(points[triangles].mean(axis=1))
-        return (on[triangles].sum(axis=1) >= 2) & centroid_in
+        triangles = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+        used, local = np.unique(triangles, return_inverse=True)  # each node's distance once
+        on = self.closest(points[used]).signed_distance <= tolerance
+        nodes_on = on[local.reshape(triangles.shape)].sum(axis=1)
+        return (nodes_on >= 2) & self.contains(points[triangles].mean(axis=1))

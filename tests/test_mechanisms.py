@@ -211,3 +211,49 @@ def test_a_step_without_plastic_flow_leaves_a_nonuniform_state_exactly_as_it_was
     np.testing.assert_array_equal(outcome.particles.alpha, alpha)  # a transfer of totals would smooth it
     # while the elastic state did change, by the step's increments
     assert np.abs(outcome.particles.state[:, 1] - state[:, 1]).max() > 1e-9
+
+
+def test_the_bad_element_rule_at_its_edges():
+    tool = _square_tool()
+    # a node exactly at the tolerance counts as on the outline (within it): <=, not <
+    points = np.array([[-0.25, 0.5], [0.5, -0.25], [0.25, 0.25]])  # two at distance 0.25, centroid inside
+    assert tool.overlapping_elements(points, np.array([[0, 1, 2]]), 0.25).tolist() == [True]
+    assert tool.overlapping_elements(points, np.array([[0, 1, 2]]), 0.2499).tolist() == [False]
+    empty = tool.overlapping_elements(points, np.zeros((0, 3), dtype=np.int64), 0.25)
+    assert empty.shape == (0,) and empty.dtype == bool
+
+
+def test_eq1_with_a_particle_no_triangle_uses():
+    """A particle in no triangle (a duplicate the triangulation left out) changes no index."""
+    from pfemkit.strategies.delaunay import delaunay
+
+    rng = np.random.default_rng(7)
+    points = rng.random((30, 2))
+    triangles = delaunay(points)
+    with_unused = np.vstack([points, points[:1]])  # the last particle: in no triangle
+    oracle = _eq1_from_qhull(points)
+    got = distortion_indices(with_unused, triangles)
+    keys = [tuple(sorted(t)) for t in triangles.tolist()]
+    expected = np.array([oracle[k] for k in keys])
+    np.testing.assert_array_less(np.abs(got - expected), 1e-12 * expected * np.maximum(1.0, expected**2))
+
+
+def test_insertion_uses_each_elements_own_initial_area_and_is_strict():
+    pts, tri = structured_mesh([(0, 0), (3, 0), (3, 3), (0, 3)], 3, 3)
+    particles = Particles.at_rest(pts, tri)
+    reference = np.linspace(0.3, 0.8, len(pts))  # every particle a different reference area
+    particles = particles.updated(reference_area=reference)
+    own = reference[tri].mean(axis=1)
+    m = len(tri)
+    ends = own * np.resize([1.02, 1.04, 1.03], m)
+    ends[2::3] = own[2::3] * 1.03  # exactly mu: "larger than mu times", so not inserted
+    mesh = StepMesh(pts, pts, tri, own, ends, np.zeros((m, 6)), np.zeros(0, int), CloudScale.of(pts))
+    grown = GaussPointInsertion(mu=1.03, min_distance=0.0).grown(particles, mesh)
+    np.testing.assert_array_equal(np.sort(grown), np.flatnonzero(ends / own > 1.03))
+    assert set(range(2, m, 3)).isdisjoint(grown)
+
+
+def test_a_particle_in_no_element_gets_no_increment():
+    tri = np.array([[0, 1, 2]])
+    got = increments_to_particles(tri, np.array([0.5]), np.array([[2.0, -1.0]]), 4)
+    np.testing.assert_array_equal(got, [[2.0, -1.0], [2.0, -1.0], [2.0, -1.0], [0.0, 0.0]])

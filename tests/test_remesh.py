@@ -13,7 +13,7 @@ from pfemkit.strategies.delaunay import DelaunayRemesher
 DATA = os.path.join(os.path.dirname(__file__), "data", "remesh_hull_holes.npz")
 
 
-def test_remesh_reproduces_a_shape_with_a_hole_and_ignores_free_particles():
+def test_remesh_reproduces_a_shape_with_a_hole_and_ignores_free_particles(caplog):
     rng = np.random.default_rng(5)
     x, y = np.meshgrid(np.arange(30.0), np.arange(20.0))
     pts = np.column_stack([x.ravel(), y.ravel()]) + rng.uniform(-0.15, 0.15, (600, 2))
@@ -21,7 +21,9 @@ def test_remesh_reproduces_a_shape_with_a_hole_and_ignores_free_particles():
     pts = np.vstack([pts[~hole], [[14.5, 9.5], [40.0, 40.0]]])  # a free particle in the hole, one far away
     shape = AlphaShape2(alpha=1.3).detect(pts, CloudScale.of(pts))
     assert len(pts) - 2 not in shape.triangles and len(pts) - 1 not in shape.triangles
-    mesh = DelaunayRemesher().remesh(pts, shape)
+    with caplog.at_level("DEBUG", logger="pfemkit.strategies.delaunay"):
+        mesh = DelaunayRemesher().remesh(pts, shape)
+    assert not caplog.records  # triangle meshed it: the fallback to the shape's own triangles was not taken
     assert {tuple(sorted(t)) for t in mesh.tolist()} == {tuple(sorted(t)) for t in shape.triangles.tolist()}
     p = pts[mesh]
     signed = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 1, 1] - p[:, 0, 1]) * (
@@ -44,3 +46,23 @@ print(len(out["triangles"]), len(out["vertices"]))
     assert done.returncode == 0, done.stderr  # a crash gives -11
     n_tri, n_vert = map(int, done.stdout.split())
     assert n_vert == 695 and n_tri > 1200
+
+
+def test_when_triangle_fails_the_shapes_own_triangles_are_used_with_a_warning(monkeypatch, caplog):
+    import triangle
+
+    pts = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
+    shape = AlphaShape2(alpha=1.3).detect(pts, CloudScale.of(pts))
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("no memory")
+
+    monkeypatch.setattr(triangle, "triangulate", broken)
+    with caplog.at_level("WARNING", logger="pfemkit.strategies.delaunay"):
+        mesh = DelaunayRemesher().remesh(pts, shape)
+    assert np.array_equal(mesh, shape.triangles) and mesh is not shape.triangles
+    assert [r.getMessage() for r in caplog.records] == [
+        "constrained Delaunay failed (no memory); using the detected triangles"
+    ]
+    empty = AlphaShape2(alpha=1.3).detect(pts[:2], CloudScale.of(pts[:2]))
+    assert DelaunayRemesher().remesh(pts[:2], empty).shape == (0, 3)

@@ -23,10 +23,9 @@ def distortion_indices(points, triangles):
     n = len(points)
     total = np.bincount(triangles.ravel(), weights=np.repeat(h_e, 3), minlength=n)
     count = np.bincount(triangles.ravel(), minlength=n)
-    h_n = np.divide(total, count, out=np.zeros(n), where=count > 0)
-    h_ave = h_n[triangles].mean(axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(h_ave > 0, circumradii(points, triangles) / h_ave, np.inf)
+    h_n = total / np.maximum(count, 1)  # a particle in no triangle (a duplicate) is never read
+    # h_ave > 0: a Delaunay triangle of distinct particles has no zero edge
+    return circumradii(points, triangles) / h_n[triangles].mean(axis=1)
 
 
 class AlphaShape2(BoundaryDetector):

@@ -85,7 +85,7 @@ class GaussPointInsertion(Refiner):
         reference = particles.reference_area[mesh.triangles].mean(axis=1)
         ratio = mesh.areas_end / reference
         candidates = np.flatnonzero(ratio > self.mu)
-        return candidates[np.argsort(-ratio[candidates], kind="stable")]
+        return candidates[np.lexsort((candidates, -ratio[candidates]))]  # ties in element order
 
     def _gauss_points(self, particles, mesh):
         """``(elements, positions, weights)`` of the grown elements' Gauss points."""
