@@ -45,9 +45,9 @@ class RigidTool:
         self._a = v
         self._d = np.roll(v, -1, axis=0) - v
         length = np.linalg.norm(self._d, axis=1)
-        self._normal = np.column_stack([self._d[:, 1], -self._d[:, 0]]) / length[:, None]
         if np.any(length <= 0):
             raise ValueError("tool outline has a zero-length edge")
+        self._normal = np.column_stack([self._d[:, 1], -self._d[:, 0]]) / length[:, None]
         cross = self._d[:, 0] * np.roll(self._d, -1, axis=0)[:, 1] - self._d[:, 1] * np.roll(self._d, -1, axis=0)[:, 0]
         if np.any(cross < -1e-12 * length.max() ** 2):
             raise ValueError("tool outline is not convex and counter-clockwise")
@@ -185,8 +185,7 @@ class RigidTool:
         boundary (within ``tolerance`` of it, or inside) and its centroid
         lies inside the tool.
         """
-        triangles = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
-        used, local = np.unique(triangles, return_inverse=True)  # each node's distance once
+        used, local = np.unique(triangles.ravel(), return_inverse=True)  # each node's distance once
         on = self.closest(points[used]).signed_distance <= tolerance
         nodes_on = on[local.reshape(triangles.shape)].sum(axis=1)
         return (nodes_on >= 2) & self.contains(points[triangles].mean(axis=1))

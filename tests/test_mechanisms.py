@@ -257,3 +257,68 @@ def test_a_particle_in_no_element_gets_no_increment():
     tri = np.array([[0, 1, 2]])
     got = increments_to_particles(tri, np.array([0.5]), np.array([[2.0, -1.0]]), 4)
     np.testing.assert_array_equal(got, [[2.0, -1.0], [2.0, -1.0], [2.0, -1.0], [0.0, 0.0]])
+
+
+# -- the tool's geometry, against the unit square's closed forms ---------------------------------------
+
+
+def test_closest_points_of_the_unit_square():
+    tool = _square_tool()
+    cases = [  # point, signed distance, closest point, outward normal
+        ([0.5, 1.2], 0.2, [0.5, 1.0], [0.0, 1.0]),  # above the top face
+        ([1.3, 1.4], 0.5, [1.0, 1.0], [0.6, 0.8]),  # beyond the corner: the normal points from it
+        ([0.5, 0.9], -0.1, [0.5, 1.0], [0.0, 1.0]),  # inside, nearest the top face
+        ([-0.2, 0.3], 0.2, [0.0, 0.3], [-1.0, 0.0]),
+        ([0.25, 0.0], 0.0, [0.25, 0.0], [0.0, -1.0]),  # on the bottom face
+    ]
+    near = tool.closest(np.array([c[0] for c in cases]))
+    np.testing.assert_allclose(near.signed_distance, [c[1] for c in cases], atol=1e-15)
+    np.testing.assert_allclose(near.point, [c[2] for c in cases], atol=1e-15)
+    np.testing.assert_allclose(near.normal, [c[3] for c in cases], atol=1e-15)
+    np.testing.assert_array_equal(
+        tool.contains(np.array([[0.5, 0.5], [0.5, 1.0], [1.0, 1.0], [2.0, 0.5]])), [True, False, False, False]
+    )  # fmt: skip  (the outline itself is not inside)
+
+
+def test_pushed_out_puts_particles_on_the_outline_plus_the_clearance():
+    tool = _square_tool()
+    points = np.array([[0.5, 0.9], [0.05, 0.5], [2.0, 2.0]])
+    out = tool.pushed_out(points, clearance=0.01)
+    np.testing.assert_allclose(out, [[0.5, 1.01], [-0.01, 0.5], [2.0, 2.0]], atol=1e-15)
+    assert np.array_equal(tool.pushed_out(points[2:]), points[2:])  # outside: untouched
+
+
+def test_a_tool_outline_is_checked_and_keeps_its_geometry():
+    with pytest.raises(ValueError, match="^tool outline has a zero-length edge$"):
+        RigidTool(
+            [[0, 0], [1, 0], [1, 0], [0, 1]], rake_angle=None, clearance_angle=None, edge_radius=0, depth_of_cut=None
+        )
+    with pytest.raises(ValueError, match="^tool outline is not convex and counter-clockwise$"):
+        RigidTool(
+            [[0, 0], [1, 0], [0.2, 0.2], [0, 1]],
+            rake_angle=None,
+            clearance_angle=None,
+            edge_radius=0,
+            depth_of_cut=None,
+        )
+    # a vertex on a straight face (cross product 0) is convex enough
+    RigidTool(
+        [[0, 0], [0.5, 0], [1, 0], [0, 1]], rake_angle=None, clearance_angle=None, edge_radius=0, depth_of_cut=None
+    )
+    tool = RigidTool.from_geometry(
+        rake_angle=10.0, clearance_angle=7.0, edge_radius=0.05, depth_of_cut=0.45, edge_x=5.55, top=0.9,
+        height=2.7, flank_length=1.35,
+    )  # fmt: skip
+    assert (tool.rake_angle, tool.clearance_angle, tool.edge_radius, tool.depth_of_cut) == (10.0, 7.0, 0.05, 0.45)
+    np.testing.assert_allclose(tool.lowest_point, [5.55, 0.45], atol=1e-15)
+    # the rounded edge: its arc vertices lie on the circle of radius 0.05 tangent to both faces
+    g, c = np.radians(10.0), np.radians(7.0)
+    wedge = np.pi / 2 - g - c
+    bisector = np.array([np.sin(g) + np.cos(c), np.cos(g) + np.sin(c)])
+    bisector /= np.linalg.norm(bisector)
+    centre = tool.lowest_point + np.array([0.0, 0.05])
+    arc = np.abs(np.linalg.norm(tool.vertices - centre, axis=1) - 0.05) < 1e-12
+    assert arc.sum() >= 9  # 8 segments and the lowest point
+    tip = centre - 0.05 / np.sin(wedge / 2) * bisector
+    rake_top = tool.vertices[np.argmax(tool.vertices[:, 1] - 1e-9 * tool.vertices[:, 0])]
+    np.testing.assert_allclose(np.arctan2(rake_top[0] - tip[0], rake_top[1] - tip[1]), g, atol=1e-12)
