@@ -58,7 +58,8 @@ def test_history_has_the_pfem_columns(short_run):
     assert np.all((h["min_angle"] > 0) & (h["min_angle"] <= 60.0))
     assert np.all(h["time_detect"] > 0) and np.all(h["time_solve"] > 0)
     # the particle cloud covers the volume: 4.95 up to elastic compression and boundary changes
-    assert np.all(np.abs(h["volume"] - 4.95) < 0.01 * 4.95)
+    # (measured: at most 0.23 % off in these 25 steps)
+    assert np.all(np.abs(h["volume"] - 4.95) < 0.004 * 4.95)
 
 
 def test_history_counts_the_holes_of_the_written_mesh(short_run):

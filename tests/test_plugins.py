@@ -95,7 +95,9 @@ def test_set_swaps_the_boundary_detector(tmp_path):
     assert runs["alpha-2"][0]["strategies"]["boundary"] == "alpha-2 (pfemkit)"
     # at alpha = 0.9 both keep the grid's right triangles (r = 0.707 h), but they judge distortion
     # differently: alpha-2 drops elements near the tool within 12 steps, alpha-1 none
-    assert (runs["alpha-1"][1]["n_elements"] != runs["alpha-2"][1]["n_elements"]).any()
+    alpha1, alpha2 = runs["alpha-1"][1]["n_elements"], runs["alpha-2"][1]["n_elements"]
+    assert np.all(alpha1 == 990)  # the whole 560-particle grid, every step (measured)
+    assert alpha2[0] == 990 and alpha2[-1] < 990  # alpha-2 opens the mesh at the edge (measured: 985 at step 12)
 
 
 @pytest.fixture
