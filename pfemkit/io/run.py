@@ -78,6 +78,8 @@ class RunOutput:
             self.first_step, self.earlier_wall = saved.step + 1, saved.wall_time
             if self.series:
                 self.series.restore(saved.series)
+            if self._writer and len(self.history):  # history.csv back to exactly the checkpoint's rows
+                self._writer.flush()
             log.info("resuming after step %d of %d", saved.step, scene.time.steps)
         elif out:  # the replaced run's files, its checkpoint first: never resume into it
             if os.path.lexists(os.path.join(out, CHECKPOINT)):
