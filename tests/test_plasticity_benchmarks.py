@@ -4,6 +4,8 @@
    displacement follows Hill's solution as the plastic front crosses the wall.
 2. Near the limit load: the structure carries 98 % of p_lim, and the
    load-controlled run stops (cleanly, converged = False) before 1.04 p_lim.
+3. At 0.9 p_lim, every element's radial and hoop stress against Hill's field
+   (plastic for r < c, elastic beyond): no pressure oscillation, no smearing.
 """
 
 import numpy as np
@@ -38,3 +40,32 @@ def test_limit_load():
     assert not result.converged  # no solution beyond the limit load
     carried = np.interp(result.history["time"][-1], [0.0, 0.3, 1.0], [0.0, 0.9, 1.04])
     assert 0.98 <= carried < 1.04, carried  # measured: 0.987
+
+
+@pytest.mark.parametrize("kind", ["mixed-up", "nodal-pressure"])
+def test_stress_field_follows_hill(kind):
+    """sigma_r(r), sigma_theta(r) of Hill's solution, element by element (no smoothing)."""
+    import math
+
+    from cylinder import SY, A, B
+    from scipy.optimize import brentq
+
+    p = 0.9 * P_LIM
+    result = pfemkit.simulate(cylinder_scene(p, 14, kind=kind))
+    assert result.converged
+    k = SY / math.sqrt(3.0)
+    c = brentq(lambda c: k * (1 - c**2 / B**2 + 2 * math.log(c / A)) - p, A, B)  # the plastic front
+    x = result.particles.x[result.triangles].mean(axis=1)
+    r = np.linalg.norm(x, axis=1)
+    n = x / r[:, None]
+    t = np.column_stack([-n[:, 1], n[:, 0]])
+    s = result.stress[:, :2, :2]
+    s_r, s_t = np.einsum("ni,nij,nj->n", n, s, n), np.einsum("ni,nij,nj->n", t, s, t)
+    plastic = r <= c
+    hill_r = np.where(plastic, -p + 2 * k * np.log(r / A), -k * c**2 / B**2 * (B**2 / r**2 - 1))
+    hill_t = np.where(plastic, hill_r + 2 * k, k * c**2 / B**2 * (B**2 / r**2 + 1))
+    err_r, err_t = np.abs(s_r - hill_r) / SY, np.abs(s_t - hill_t) / SY
+    assert plastic.mean() > 0.3 and (~plastic).mean() > 0.3  # both zones hold elements
+    # measured at spacing 10 mm: largest 1.4 % / 2.1 % of sigma_y, RMS 0.31 % / 0.58 %
+    assert err_r.max() < 0.03 and err_t.max() < 0.04
+    assert np.sqrt(np.mean(err_r**2)) < 0.006 and np.sqrt(np.mean(err_t**2)) < 0.01
