@@ -114,7 +114,12 @@ def test_example_forms_a_chip(tmp_path):
     h = result.history
     first_contact = h["time"][np.argmax(h["tool_force_x"] > 1.0)]
     cut_length = h["time"][-1] - first_contact  # base velocity 1 mm/s
-    assert cut_length >= 3 * depth
+    # measured on the particles: the workpiece's driven base has carried its end this far past the edge
+    base = result.particles.X0[:, 1] == 0.0
+    travelled = result.particles.x[base, 0].max() - scene.tool.lowest_point[0]
+    assert travelled >= 3 * depth
+    start_gap = scene.domain.points[base, 0].max() - scene.tool.lowest_point[0]  # the end starts short of the edge
+    assert travelled == pytest.approx(start_gap + cut_length + first_contact, abs=1e-9)  # 1 mm/s since t = 0
     # the chip: material in front of the rake face risen above the original surface by the depth of cut
     x = result.particles.x
     assert x[:, 1].max() - top >= depth
