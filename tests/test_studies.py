@@ -61,6 +61,11 @@ def test_compare_writes_the_table_and_figures(tmp_path):
     assert rows[1]["particles_final"] >= rows[1]["particles_initial"] == 693
     for r in rows:
         assert r["cutting_force_mean"] > 0 and abs(r["volume_drift_percent"]) < 1.0
+        # the table's force is the history's mean over the window the table names
+        start, end = (float(v) for v in r["force_window"].removeprefix("t = ").split(" .. "))
+        h = pfemkit.io.history.History.read_csv(tmp_path / r["scene"] / "history.csv")
+        window = (h["time"] >= start - 1e-9) & (h["time"] <= end + 1e-9)
+        assert r["cutting_force_mean"] == pytest.approx(h["tool_force_x"][window].mean(), rel=1e-3)
     for name in ("comparison.csv", "comparison.md", "volume.png", "sigma_xx.png", "force_and_time.png",
                  "mesh_cutting-pfem-alpha1.png", "mesh_cutting-apfem-alpha1.png"):  # fmt: skip
         assert (tmp_path / name).stat().st_size > 0, name
@@ -91,16 +96,20 @@ def test_work_precision_study_on_a_local_cluster(tmp_path):
     assert [r["value"] for r in failed] == [7.0, 7.0] and all("domain.spacing" in r["message"] for r in failed)
     good = [r for r in rows if r["converged"]]
     assert len(good) == 8
-    assert ref["variant"] == "pfem" and ref["value"] == 0.1 and ref["force_error"] == 0.0
+    assert ref["variant"] == "pfem" and ref["value"] == 0.1
+    for r in good:  # each error against the finest PFEM run, as the table states it
+        assert r["force_error"] == pytest.approx(abs(r["cutting_force"] - ref["cutting_force"]) / ref["cutting_force"])
     with open(os.path.join(out, "study.csv"), newline="") as fh:
         table = list(csv.DictReader(fh))
     assert len(table) == 10 and os.path.getsize(os.path.join(out, "work_precision.png")) > 0
-    pfem = sorted((r["value"], r["wall_time"]) for r in good if r["variant"] == "pfem")
-    assert pfem[0][1] > pfem[-1][1]  # the finest run costs the most
+    pfem = sorted((r["value"], r["n_particles"]) for r in good if r["variant"] == "pfem")
+    assert all(a[1] > b[1] for a, b in zip(pfem, pfem[1:]))  # a finer spacing, more particles
     # cached by scene hash: a second study reuses every finished run
     again, _ = study(base, "domain.spacing", spacings, ["pfem", "apfem"], out, workers=2)
     assert all(r["reused"] for r in again if r["converged"])
-    assert sample_points(np.array([[1.0, 0.5], [2.0, 0.5], [2.0, 1.0]])).shape == (6, 2)
+    # six points ahead of the tool's lowest vertex (1, 0.5): 0.3, 0.6, 0.9 back, 0.15 below and above
+    expected = [[1.0 - dx, 0.5 + dy] for dx in (0.3, 0.6, 0.9) for dy in (-0.15, 0.15)]
+    np.testing.assert_allclose(sample_points(np.array([[1.0, 0.5], [2.0, 0.5], [2.0, 1.0]])), expected)
 
 
 def test_variants_with_an_extension_are_told_apart():
