@@ -17,7 +17,10 @@ def test_run_one_measures_step_floor_and_phases():
     summary = bench.summarize(result)
     for r in result["steps"]:
         assert r["delaunay"] > 0 and r["factor_solve"] > 0
-        assert r["floor"] == pytest.approx(r["delaunay"] + (r["newton_iterations"]) * r["factor_solve"])
+        # the floor is measured on this step's data: its cloud, and a matrix of its free unknowns
+        # (mixed u-p: two displacements and one pressure per meshed particle, less the fixed ones)
+        assert r["floor_points"] == r["n_particles"]
+        assert r["n_particles"] < r["floor_unknowns"] < 3 * r["n_particles"]
         # the measured phases never exceed the step they are part of
         assert sum(r["phases"].values()) <= r["step_time"] * 1.0001
     assert summary["n_particles"] == 147 and summary["peak_memory_mb"] > 10

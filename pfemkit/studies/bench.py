@@ -146,6 +146,9 @@ def run_one(spec, steps=None, examples=None):
                 "delaunay": delaunay,
                 "factor_solve": factor,
                 "floor": delaunay + iterations * factor,
+                # what the floor was measured on: the step's own cloud and its last Newton matrix
+                "floor_points": 0 if probe.points is None else int(len(probe.points)),
+                "floor_unknowns": 0 if probe.matrix is None else int(probe.matrix[0].shape[0]),
             }
         )
         if step >= n_steps:
