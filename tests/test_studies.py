@@ -177,3 +177,26 @@ def test_the_ensemble_cases_are_the_extended_scene():
     )  # the last half after contact
     with pytest.raises(SystemExit):
         volume_ensemble.main(["--scenes", "no_such_scene.toml"])
+
+
+def test_compare_without_matplotlib_says_so_before_any_run(tmp_path, monkeypatch, capsys):
+    import sys
+
+    from pfemkit.cli import main
+
+    monkeypatch.setitem(sys.modules, "matplotlib", None)  # as if the viz extra were not installed
+    scene = os.path.join(EXAMPLES, "cutting_pfem_alpha1.toml")
+    code = main(["compare", scene, "--out", str(tmp_path / "c"), "--set", "time.steps=2", "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and "pfemkit[viz]" in err and "Traceback" not in err
+    assert not (tmp_path / "c" / "cutting-pfem-alpha1").exists()  # nothing ran
+
+
+def test_compare_set_applies_to_every_scene(tmp_path):
+    from pfemkit.studies.compare import run_scenes
+
+    names = ("cutting_pfem_alpha1.toml", "cutting_apfem_alpha1.toml")
+    records = run_scenes(
+        [os.path.join(EXAMPLES, n) for n in names], str(tmp_path), overrides=["time.steps=2", "time.t_end=0.02"]
+    )
+    assert [len(r.history) for r in records] == [2, 2] and [r.summary["steps_requested"] for r in records] == [2, 2]

@@ -44,6 +44,7 @@ def _parser():
     cmp.add_argument("--rerun", action="store_true", help="run every scene again even if a finished run matches")
     cmp.add_argument("--steps", default="", help="steps for the mesh pictures, e.g. 50,100,145")
     cmp.add_argument("--quiet", action="store_true", help="no progress bars")
+    cmp.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a key of every scene")
 
     stu = sub.add_parser("study", help="error against run time over spacings, PFEM and A-PFEM, on Dask")
     stu.add_argument("scene", help="scene file (TOML)")

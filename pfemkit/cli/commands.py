@@ -95,7 +95,7 @@ def _compare(args):
 
     try:
         rows, checked = compare(args.scenes, args.out, rerun=args.rerun, picture_steps=steps,
-                                progress_factory=progress_factory)  # fmt: skip
+                                progress_factory=progress_factory, overrides=args.set)  # fmt: skip
     finally:
         remove_handlers(handlers)
     with open(os.path.join(args.out, "comparison.md"), encoding="utf-8") as fh:

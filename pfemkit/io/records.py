@@ -65,6 +65,19 @@ def scene_hash(scene):
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
+def differing_keys(a, b, prefix="") -> list[str]:
+    """The dotted key paths at which two scene dicts differ (arrays compared whole)."""
+    out = []
+    for key in sorted(set(a) | set(b), key=str):
+        path = f"{prefix}{key}"
+        x, y = a.get(key), b.get(key)
+        if isinstance(x, dict) and isinstance(y, dict):
+            out += differing_keys(x, y, f"{path}.")
+        elif x != y:
+            out.append(path)
+    return out
+
+
 def resume_hash(scene):
     """A digest of the scene without ``[solver]`` and ``[output]``: what a resumed run must share."""
     import hashlib

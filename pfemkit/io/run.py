@@ -29,7 +29,7 @@ from .checkpoint import FILENAME as CHECKPOINT
 from .checkpoint import Checkpoint, load_checkpoint, save_checkpoint
 from .folder import clear_previous_run, prepare_output
 from .history import History, HistoryWriter
-from .records import resume_hash, write_summary
+from .records import differing_keys, resume_hash, write_summary
 from .series import OutputSeries
 
 log = logging.getLogger(__name__)
@@ -70,9 +70,7 @@ class RunOutput:
         if self.resume:
             saved = load_checkpoint(out, steps=scene.time.steps)
             if saved.scene_hash != resume_hash(scene):
-                raise PfemkitError(
-                    f"cannot resume in {out}: the scene differs from the checkpoint's beyond [solver] and [output]"
-                )
+                raise PfemkitError(f"cannot resume in {out}: {self._what_differs()}")
             initial = RunState(saved.particles, saved.triangles, saved.stress)
             self.history.columns, self.history.rows = saved.history.columns, saved.history.rows
             self.first_step, self.earlier_wall = saved.step + 1, saved.wall_time
@@ -133,6 +131,23 @@ class RunOutput:
         """End the run early (the solver stopped): the message goes to the log and the summary."""
         self.status, self.message = "stopped", message
         log.error(message)
+
+    def _what_differs(self) -> str:
+        """Which keys of the scene differ from the interrupted run's (its ``scene.json``), for the refusal."""
+        from .inputs import MAX_SCENE_BYTES, InputError, read_text
+
+        try:
+            before = json.loads(read_text(os.path.join(self.out, "scene.json"), "scene record", 16 * MAX_SCENE_BYTES))
+        except (InputError, ValueError, RecursionError):
+            before = None
+        if not isinstance(before, dict):
+            return "the scene differs from the checkpoint's beyond [solver] and [output]"
+        keep = lambda d: {k: v for k, v in d.items() if k not in ("solver", "output")}  # noqa: E731
+        keys = differing_keys(keep(before), keep(self.scene.source))
+        if not keys:  # the same input: another pfemkit version wrote the checkpoint
+            return "the checkpoint was written by another pfemkit version"
+        shown = ", ".join(keys[:8]) + (f" and {len(keys) - 8} more" if len(keys) > 8 else "")
+        return f"the scene differs from the interrupted run's in {shown} (only [solver] and [output] may change)"
 
     def _summary(self) -> None:
         s = self.state

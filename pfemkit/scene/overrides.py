@@ -22,7 +22,8 @@ def apply_overrides(data, assignments):
     """Return a copy of ``data`` with each ``"a.b.c=value"`` applied.
 
     Array-of-table entries are addressed by index or by their ``name``:
-    ``boundary.1.traction`` or ``boundary.load.traction``.
+    ``boundary.1.traction``, ``boundary[1].traction`` (the form errors print)
+    or ``boundary.load.traction``.
     """
     data = copy.deepcopy(data)
     for assignment in assignments:
@@ -30,7 +31,7 @@ def apply_overrides(data, assignments):
         key = key.strip()
         if not sep or not key:
             raise SceneError("--set", f"expected KEY=VALUE, got {assignment!r}")
-        parts = key.split(".")
+        parts = _key_parts(key)
         node = data
         for depth, part in enumerate(parts[:-1]):
             where = ".".join(parts[: depth + 1])
@@ -48,6 +49,20 @@ def apply_overrides(data, assignments):
         else:
             node[last] = value
     return data
+
+
+def _key_parts(key):
+    """``"boundary[1].traction"`` and ``"boundary.1.traction"`` alike as ``["boundary", "1", "traction"]``."""
+    parts = []
+    for piece in key.split("."):
+        while "[" in piece and piece.endswith("]"):
+            head, _, index = piece.partition("[")
+            parts.append(head)
+            piece = index[:-1]
+        parts.append(piece)
+    if any(not p for p in parts):
+        raise SceneError("--set", f"{key!r} is not a key path like material.nu or boundary[0].traction")
+    return parts
 
 
 def _list_index(items, part, where):

@@ -169,7 +169,7 @@ def write_table(rows, out):
     return checked
 
 
-def run_scenes(paths, out, *, rerun=False, progress_factory=None):
+def run_scenes(paths, out, *, rerun=False, progress_factory=None, overrides=()):
     """Run every scene into ``out/<name>`` (or reuse a finished run with the same scene hash)."""
     from ..io.records import scene_hash
     from ..loop import simulate
@@ -177,7 +177,7 @@ def run_scenes(paths, out, *, rerun=False, progress_factory=None):
 
     records = []
     for path in paths:
-        scene = load_scene(path)
+        scene = load_scene(path, list(overrides))
         target = os.path.join(out, scene.name)
         if not rerun and finished_run(target, scene_hash(scene)):
             log.info("reusing the finished run of %s in %s", scene.name, target)
@@ -189,10 +189,16 @@ def run_scenes(paths, out, *, rerun=False, progress_factory=None):
     return records
 
 
-def compare(paths, out, *, rerun=False, picture_steps=None, progress_factory=None):
+def compare(paths, out, *, rerun=False, picture_steps=None, progress_factory=None, overrides=()):
     """Run ``paths`` and write the comparison into ``out``; return ``(rows, claims)``."""
     os.makedirs(out, exist_ok=True)
-    records = run_scenes(paths, out, rerun=rerun, progress_factory=progress_factory)
+    try:  # the figures need matplotlib: say so before any scene runs
+        import matplotlib  # noqa: F401
+    except ImportError:
+        from ..errors import PfemkitError
+
+        raise PfemkitError("compare draws figures with matplotlib: pip install 'pfemkit[viz]'") from None
+    records = run_scenes(paths, out, rerun=rerun, progress_factory=progress_factory, overrides=overrides)
     rows = [metrics(r) for r in records]
     checked = write_table(rows, out)
     from .figures import write_figures

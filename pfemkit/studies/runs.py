@@ -57,8 +57,12 @@ class RunRecord:
     @classmethod
     def read(cls, directory):
         """Load the run in ``directory``."""
+        from ..errors import PfemkitError
+
         with open(os.path.join(directory, "summary.json"), encoding="utf-8") as fh:
             summary = json.load(fh)
+        if not os.path.isfile(os.path.join(directory, "history.csv")):
+            raise PfemkitError(f"the run in {directory} completed no step: {summary.get('message', '')}")
         return cls(directory, History.read_csv(os.path.join(directory, "history.csv")), summary)
 
     @property
