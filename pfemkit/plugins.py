@@ -174,6 +174,11 @@ def build(part: PartSpec) -> Any:
         option = next((k for k in sorted(accepted, key=len, reverse=True) if str(exc).startswith(f"{k} ")), None)
         where = f"{part.path}.{option}" if option else part.path
         raise SceneError(where, f"{registry.kind} {part.name!r}: {exc}") from None
+    except Exception as exc:  # a plugin's own failure: name it, never a traceback of the host
+        raise PluginError(
+            f"{registry.kind} {part.name!r} from distribution {part.distribution!r} failed to build: "
+            f"{type(exc).__name__}: {exc}"
+        ) from None
     lacking = [a for a in _REQUIRED.get(part.kind, ()) if not hasattr(built, a)]
     if lacking:
         raise PluginError(

@@ -164,3 +164,19 @@ def test_a_contact_model_from_another_package_runs_a_cutting_scene(outside_conta
     bad = _pfemkit(["validate", scene, *wall[:1], 'strategies.contact={ kind = "wall-penalty", penalty = -1 }'],
                    outside_contact)  # fmt: skip
     assert bad.returncode == 2 and "strategies.contact.penalty" in bad.stderr
+
+
+def test_a_plugin_whose_constructor_fails_is_named_not_a_traceback():
+    from pfemkit.plugins import PartSpec, build, register
+    from pfemkit.strategies import Refiner
+
+    class Exploding(Refiner):
+        def __init__(self):
+            raise RuntimeError("no licence")
+
+        def refine(self, particles, mesh):
+            return particles
+
+    register("refine", "exploding", Exploding)
+    with pytest.raises(PluginError, match="refiner 'exploding' .* failed to build: RuntimeError: no licence"):
+        build(PartSpec("refine", "exploding", {}, "strategies.refine", "<runtime>"))
