@@ -47,13 +47,13 @@ def prepare_output(out, overwrite: bool):
 def previous_run_files(out: str, names) -> list[str]:
     """The files in ``out`` that a run of a scene called one of ``names`` wrote (links included, folders never)."""
     names = set(names)
+    from .inputs import MAX_SCENE_BYTES, read_text
+
     for meta in ("summary.json", "scene.json"):  # the earlier run may have had another name
         try:
-            with open(os.path.join(out, meta), encoding="utf-8") as fh:
-                text = fh.read(1 << 20)
-            recorded = json.loads(text)
+            recorded = json.loads(read_text(os.path.join(out, meta), "run record", 16 * MAX_SCENE_BYTES))
             names.add(str(recorded.get("scene") or recorded.get("name") or ""))
-        except (OSError, ValueError, AttributeError, RecursionError):
+        except (PfemkitError, ValueError, AttributeError, RecursionError):
             pass
     names.discard("")
     series = re.compile(

@@ -108,24 +108,17 @@ def iteration_statistics(per_step) -> dict:
     }
 
 
-def write_summary(out, scene, history, particles, triangles, status, message, wall):
-    """Write ``summary.json`` atomically; ``status`` is one of :data:`STATUSES`."""
+def summary_header(scene) -> dict:
+    """The fields of ``summary.json`` that do not change during a run (computed once per run)."""
     from ..fem.linear import solver_name
 
-    summary = {
+    return {
         "scene": scene.name,
         "scene_hash": scene_hash(scene),
         "pfemkit_version": __version__,
         "material": scene.material.name,
         "formulation": scene.formulation.name,
         "steps_requested": scene.time.steps,
-        "steps_completed": len(history),
-        "status": status,
-        "converged": status == "converged",
-        "message": message,
-        "wall_time": wall,
-        "n_particles": len(particles),
-        "n_elements": int(len(triangles)),
         "strategies": dict(scene.strategy_names),
         # every part with its options: what a reader of the run asks (pfemkit.studies.runs)
         "parts": {
@@ -133,10 +126,29 @@ def write_summary(out, scene, history, particles, triangles, status, message, wa
             for key, spec in {"material": scene.material, "formulation": scene.formulation, **scene.strategies}.items()
         },
         "linear_solver": solver_name(scene.solver.linear),
-        "final_time": float(history["time"][-1]) if len(history) else 0.0,
-        # per step, the iterations of attempts that were cut back included (each one is a factorisation)
-        "newton_iterations": iteration_statistics(
-            history["newton_iterations"] + history["newton_failed"] if len(history) else []
-        ),
     }
+
+
+def write_summary(out, header, history, particles, triangles, status, message, wall):
+    """Write ``summary.json`` atomically: ``header`` (:func:`summary_header`) and the run's progress.
+
+    ``status`` is one of :data:`STATUSES`. The work per call does not grow with the steps, except
+    the Newton histogram, which is written once the run has ended.
+    """
+    summary = {
+        **header,
+        "steps_completed": len(history),
+        "status": status,
+        "converged": status == "converged",
+        "message": message,
+        "wall_time": wall,
+        "n_particles": len(particles),
+        "n_elements": int(len(triangles)),
+        "final_time": float(history.rows[-1][history.columns.index("time")]) if len(history) else 0.0,
+    }
+    if status != "running":
+        # per step, the iterations of attempts that were cut back included (each one is a factorisation)
+        summary["newton_iterations"] = iteration_statistics(
+            history["newton_iterations"] + history["newton_failed"] if len(history) else []
+        )
     write_text(os.path.join(out, "summary.json"), json.dumps(summary, indent=2) + "\n")

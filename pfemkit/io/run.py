@@ -29,7 +29,7 @@ from .checkpoint import FILENAME as CHECKPOINT
 from .checkpoint import Checkpoint, load_checkpoint, save_checkpoint
 from .folder import clear_previous_run, prepare_output
 from .history import History, HistoryWriter
-from .records import differing_keys, resume_hash, write_summary
+from .records import differing_keys, resume_hash, summary_header, write_summary
 from .series import OutputSeries
 
 log = logging.getLogger(__name__)
@@ -56,6 +56,8 @@ class RunOutput:
         self.history = History()
         self.first_step, self.earlier_wall = 1, 0.0
         self.status, self.message = "running", ""
+        self._resume_hash = resume_hash(scene)  # both constant over the run: not recomputed per step
+        self._header = summary_header(scene) if self.out else None
         self.series = OutputSeries(self.out, scene) if (self.out and scene.output.vtk) else None
         self._writer = HistoryWriter(os.path.join(self.out, "history.csv"), self.history) if self.out else None
         self._start = clock.perf_counter()
@@ -69,7 +71,7 @@ class RunOutput:
         scene, out = self.scene, self.out
         if self.resume:
             saved = load_checkpoint(out, steps=scene.time.steps)
-            if saved.scene_hash != resume_hash(scene):
+            if saved.scene_hash != self._resume_hash:
                 raise PfemkitError(f"cannot resume in {out}: {self._what_differs()}")
             initial = RunState(saved.particles, saved.triangles, saved.stress)
             self.history.columns, self.history.rows = saved.history.columns, saved.history.rows
@@ -152,14 +154,14 @@ class RunOutput:
     def _summary(self) -> None:
         s = self.state
         write_summary(
-            self.out, self.scene, self.history, s.particles, s.triangles, self.status, self.message, self.wall_time
+            self.out, self._header, self.history, s.particles, s.triangles, self.status, self.message, self.wall_time
         )
 
     def _checkpoint(self, step: int, wall_time: float) -> None:
         state = self.state
         saved = Checkpoint(
             step=step,
-            scene_hash=resume_hash(self.scene),
+            scene_hash=self._resume_hash,
             particles=state.particles,
             triangles=state.triangles,
             stress=state.stress,
