@@ -30,6 +30,7 @@ class Closest:
     signed_distance: np.ndarray  # > 0 outside the tool, < 0 inside
     point: np.ndarray  # (n, 2)
     normal: np.ndarray  # (n, 2), unit, pointing out of the tool
+    segment: np.ndarray | None = None  # (n,) the outline segment ``i`` (vertex i to i + 1) of the closest point
 
 
 class RigidTool:
@@ -136,7 +137,7 @@ class RigidTool:
         # on a face (or exactly on the outline) the face normal is the exact gradient of the distance
         on_face = (t[rows, k] > 0.0) & (t[rows, k] < 1.0) | (d <= 1e-14 * self.size)
         normal = np.where(on_face[:, None], face, direction)
-        return Closest(np.where(inside, -d, d), foot[rows, k], normal)
+        return Closest(np.where(inside, -d, d), foot[rows, k], normal, k)
 
     def pushed_out(self, points: np.ndarray, clearance: float = 0.0) -> np.ndarray:
         """``points`` with those inside the tool moved onto its outline (plus ``clearance`` outward)."""

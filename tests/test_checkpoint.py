@@ -103,7 +103,7 @@ def test_resume_refuses_a_different_scene(uninterrupted, tmp_path):
                       "--set", "boundary[0].velocity=[2.0, 0.0]")  # fmt: skip
     assert changed.returncode == 2 and "Traceback" not in changed.stderr
     # the refusal names what differs (the index syntax the errors print is accepted by --set)
-    assert "differs from the interrupted run's in boundary, material.yield_stress" in changed.stderr
+    assert "differs from the earlier run's in boundary, material.yield_stress" in changed.stderr
 
 
 def test_resume_without_checkpoint_is_a_clear_error(tmp_path):

@@ -88,19 +88,41 @@ def test_vtk_series_show_mesh_particles_and_tool(short_run):
     mesh = pv.get_reader(str(out / f"{name}.pvd"))
     cloud = pv.get_reader(str(out / f"{name}_particles.pvd"))
     tool = pv.get_reader(str(out / f"{name}_tool.pvd"))
-    assert len(mesh.time_values) == len(cloud.time_values) == len(tool.time_values) == 5
+    # a t = 0 frame and the output steps 5, 10, ..., 25, at the times the scene means (no round-off)
+    expected = [0.0] + [result.scene.time.time_of(s) for s in (5, 10, 15, 20, 25)]
+    assert mesh.time_values == cloud.time_values == tool.time_values == expected
+    assert expected[1:] == [0.05, 0.1, 0.15, 0.2, 0.25]
     mesh.set_active_time_value(mesh.time_values[-1])
     m = mesh.read()[0]
-    for field in ("sigma_xx", "von_mises", "eq_plastic_strain", "displacement"):
+    for field in ("sigma_xx", "von_mises", "eq_plastic_strain", "displacement", "contact_force"):
         assert field in m.point_data
+    # point and cell fields have distinct names: the element values are element_*
+    assert not set(m.point_data) & set(m.cell_data)
+    assert "element_sigma_xx" in m.cell_data and float(m.field_data["TimeValue"][0]) == 0.25
     assert m.n_cells == result.history["n_elements"][-1]
     cloud.set_active_time_value(cloud.time_values[-1])
     c = cloud.read()[0]
-    assert c.n_points == 560 and "free" in c.point_data
+    assert c.n_points == 560
+    assert np.issubdtype(c.point_data["id"].dtype, np.integer) and np.issubdtype(c.point_data["free"].dtype, np.integer)
+    np.testing.assert_array_equal(c.point_data["id"], result.particles.ids)
     np.testing.assert_allclose(c.points[:, :2], result.particles.x)
+    # the particles' contact forces sum to the force on the tool of the last step (opposite sign)
+    h = result.history
+    total = c.point_data["contact_force"][:, :2].sum(axis=0)
+    np.testing.assert_allclose(-total, [h["tool_force_x"][-1], h["tool_force_y"][-1]], rtol=1e-12, atol=1e-9)
+    tool.set_active_time_value(tool.time_values[-1])
     t = tool.read()[0]
     np.testing.assert_allclose(t.points[:, :2], result.scene.tool.vertices)
     assert t.n_cells == len(result.scene.tool.vertices)  # closed outline
+    # so do the tool segments' forces, and only segments the particles touch carry one
+    on_tool = t.cell_data["contact_force"][:, :2]
+    np.testing.assert_allclose(on_tool.sum(axis=0), -total, rtol=1e-12, atol=1e-9)
+    assert 0 < np.count_nonzero(np.any(on_tool != 0, axis=1)) < t.n_cells
+    # the t = 0 frame is the cloud at rest on the initial mesh
+    mesh.set_active_time_value(0.0)
+    m0 = mesh.read()[0]
+    np.testing.assert_allclose(m0.points[:, :2], result.scene.domain.points)
+    assert m0.n_cells == len(result.scene.domain.triangles) and not np.any(m0.point_data["displacement"])
 
 
 @pytest.mark.slow

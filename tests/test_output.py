@@ -52,7 +52,7 @@ def test_summary(run_dir):
 def test_pvd_time_series_has_every_field(run_dir):
     pv = pytest.importorskip("pyvista")
     reader = pv.get_reader(str(run_dir / "cook-membrane.pvd"))
-    assert len(reader.time_values) == 10
+    assert reader.time_values == [round(0.1 * k, 12) for k in range(11)]  # t = 0 and the 10 steps, clean
     reader.set_active_time_value(reader.time_values[-1])
     mesh = reader.read()[0]
     for name in POINT_FIELDS:

@@ -1,4 +1,4 @@
-"""Command line: ``pfemkit run | validate | plugins | compare | study | bench``.
+"""Command line: ``pfemkit run | plot | validate | plugins | compare | study | bench``.
 
 Exit codes: 0 success, 2 invalid input (scene, options, output directory),
 3 the solver stopped (results up to the last converged step are kept), 4 the output
@@ -33,6 +33,13 @@ def _parser():
     again.add_argument("--resume", action="store_true", help="continue the run in --out after its last checkpoint")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.add_argument("-v", "--verbose", action="store_true", help="log Newton iterations to stderr too")
+    run.add_argument("--no-figures", action="store_true", help="no quick-look figures at the end")
+
+    plot = sub.add_parser("plot", help="quick-look figures of a run: forces, the mesh with a field, the area")
+    plot.add_argument("run", help="a run's output directory")
+    plot.add_argument("--step", type=int, default=None, help="the output step to draw (default: the last)")
+    plot.add_argument("--field", default="eq_plastic_strain", help="field of the mesh picture (default %(default)s)")
+    plot.add_argument("--out", default=None, help="folder for the figures (default RUN/figures)")
 
     val = sub.add_parser("validate", help="check a scene without running it")
     val.add_argument("scene", help="scene file (TOML)")
@@ -58,7 +65,8 @@ def _parser():
     ben = sub.add_parser("bench", help="step time by phase against the Delaunay + factorisation floor")
     ben.add_argument("scenes", nargs="*", default=["paper"], help="scene names or presets: paper, large, all")
     ben.add_argument("--steps", type=int, default=None, help="steps per scene (default: each scene's own)")
-    ben.add_argument("--json", default="bench.json", help="write the figures here too (default bench.json)")
+    ben.add_argument("--out", default=None, help="folder for bench.json and bench.md (default: the current one)")
+    ben.add_argument("--json", default=None, help="path of the JSON figures (default OUT/bench.json)")
     ben.add_argument(
         "--examples", default=None, help="folder of the example scenes (default: ./examples or the checkout's)"
     )

@@ -20,9 +20,16 @@ def _run(args):
 
         if not os.path.isdir(args.out):
             raise PfemkitError(f"cannot resume: output directory {args.out} does not exist")
-        load_checkpoint(args.out, steps=scene.time.steps)  # refuse before the log of the earlier run is touched
+        saved = load_checkpoint(args.out, steps=scene.time.steps)  # refuse before the log of the earlier run is touched
+        if saved.step >= scene.time.steps:
+            print(
+                f"pfemkit: the run in {args.out} has completed all {saved.step} steps: nothing to resume "
+                "(to extend it, raise time.steps and time.t_end together, keeping the step length)",
+                file=sys.stderr,
+            )
+            return 0
     out = prepare_output(args.out, args.overwrite or args.resume)
-    handlers = configure_logging(out, args.verbose, append=args.resume)
+    handlers = configure_logging(args.verbose)
     try:
         print(
             f"pfemkit {__version__}: scene '{scene.name}', {len(scene.domain.points)} particles, "
@@ -35,10 +42,53 @@ def _run(args):
         )
     finally:
         remove_handlers(handlers)
+    if not args.no_figures and len(result.history):
+        _quick_look(out)
     if not result.converged:
         print(f"pfemkit: solver stopped: {result.message}; results up to then are in {out}", file=sys.stderr)
         return 3
     print(f"pfemkit: done in {result.wall_time:.1f} s; results in {out}", file=sys.stderr)
+    return 0
+
+
+def _quick_look(out):
+    """The quick-look figures of a finished run; a missing matplotlib or a failed figure is one line, never fatal."""
+    import importlib.util
+
+    from ..plots.backend import INSTALL_HINT
+
+    if importlib.util.find_spec("matplotlib") is None:
+        print(f"pfemkit: quick-look figures need matplotlib: {INSTALL_HINT}", file=sys.stderr)
+        return
+    from ..plots.quicklook import quick_look
+
+    try:
+        paths = quick_look(out)
+    except Exception as exc:  # the results are written: a figure that fails must not hide them
+        print(f"pfemkit: warning: no quick-look figures ({type(exc).__name__}: {exc})", file=sys.stderr)
+        return
+    print(f"pfemkit: figures: {', '.join(os.path.relpath(p, out) for p in paths)} in {out}", file=sys.stderr)
+
+
+def _plot(args):
+    from ..io.inputs import checked_input
+    from ..plots.backend import require_matplotlib
+
+    require_matplotlib()  # before any file is read
+    if not os.path.isdir(args.run):
+        raise PfemkitError(f"no run folder {args.run}")
+    for name in ("summary.json", "history.csv"):
+        checked_input(os.path.join(args.run, name), f"the run's {name}", 1 << 30)
+    from ..plots.quicklook import quick_look
+
+    try:
+        paths = quick_look(args.run, step=args.step, field=args.field, out=args.out)
+    except KeyError as exc:
+        raise PfemkitError(f"--field: {exc.args[0]}") from None
+    except ValueError as exc:  # a history.csv or VTK file that does not parse
+        raise PfemkitError(f"cannot read the run in {args.run}: {exc}") from None
+    for p in paths:
+        print(p)
     return 0
 
 
@@ -87,7 +137,7 @@ def _compare(args):
     from ..io.folder import prepare_output
 
     prepare_output(args.out, True)  # compare keeps its finished runs in it
-    handlers = configure_logging(args.out, False)
+    handlers = configure_logging(False)
 
     def progress_factory(name):
         print(f"pfemkit compare: running {name}", file=sys.stderr)
@@ -120,7 +170,7 @@ def _study(args):
     check_cluster(args.scheduler, args.workers)
 
     prepare_output(args.out, True)  # the study keeps its finished runs in it
-    handlers = configure_logging(args.out, True)
+    handlers = configure_logging(True)
     try:
         rows, ref = study(args.scene, key.strip(), values, variants, args.out, scheduler=args.scheduler,
                           workers=args.workers, rerun=args.rerun)  # fmt: skip
@@ -151,22 +201,28 @@ def _bench(args):
             raise PfemkitError(f"unknown bench scene {item!r}; choose from {', '.join(list(PRESETS) + list(SCENES))}")
     if args.steps is not None and args.steps < 1:
         raise PfemkitError(f"--steps must be positive, got {args.steps}")
-    folder = os.path.dirname(os.path.abspath(args.json))
+    if args.out is not None:
+        from ..io.folder import prepare_output
+
+        prepare_output(args.out, True)  # created if missing; its other files are left alone
+    json_path = args.json or os.path.join(args.out or ".", "bench.json")
+    folder = os.path.dirname(os.path.abspath(json_path))
     if not os.path.isdir(folder) or not os.access(folder, os.W_OK):
-        raise PfemkitError(f"--json {args.json}: the folder {folder} does not exist or is not writable")
+        raise PfemkitError(f"--json {json_path}: the folder {folder} does not exist or is not writable")
     from ..io.atomic import write_text
     from ..studies.bench_report import markdown_table
 
     report = lambda line: print(line, flush=True)
-    document = bench(names, steps=args.steps, json_path=args.json, report=report, examples=args.examples)
-    table = os.path.splitext(args.json)[0] + ".md"
+    document = bench(names, steps=args.steps, json_path=json_path, report=report, examples=args.examples)
+    table = os.path.splitext(json_path)[0] + ".md"
     write_text(table, markdown_table(document) + "\n")
-    print(f"figures in {args.json} and {table}")
+    print(f"figures in {json_path} and {table}")
     return 0
 
 
 COMMANDS = {
     "run": _run,
+    "plot": _plot,
     "validate": _validate,
     "plugins": _plugins,
     "compare": _compare,

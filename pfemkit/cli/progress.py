@@ -1,7 +1,6 @@
 """What a run shows while it works: the progress line, the log handlers, SIGTERM as an interrupt."""
 
 import logging
-import os
 import sys
 import time
 
@@ -29,8 +28,8 @@ class ProgressBar:
         eta = elapsed / (step - self._first) * (steps - step)
         line = (
             f"[{'#' * filled}{'.' * (self.width - filled)}] {pct:3d}% step {step}/{steps} "
-            f"t={t:.4g} newton={int(row['newton_iterations'])}"
-            + (f" Fc={row['tool_force_x']:.4g}" if row.get("tool_force_x") else "")
+            f"t={t:.4g} s newton={int(row['newton_iterations'])}"
+            + (f" Fc={row['tool_force_x']:.4g} N/mm" if row.get("tool_force_x") else "")
             + (f" free={int(row['n_free_particles'])}" if row.get("n_free_particles") else "")
             + f" elapsed {elapsed:.1f}s eta {eta:.1f}s"
         )
@@ -47,20 +46,16 @@ def terminate(signum, frame):
     raise Terminated("SIGTERM")
 
 
-def configure_logging(out, verbose, append=False):
-    root = logging.getLogger("pfemkit")
-    root.setLevel(logging.DEBUG)
-    from ..io.folder import LogFile
-
-    handler = LogFile(os.path.join(out, "run.log"), append=append)
-    handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
-    handler.setLevel(logging.DEBUG)
-    root.addHandler(handler)
+def configure_logging(verbose):
+    """The console handler of the ``pfemkit`` loggers (each run writes its own ``run.log``: :mod:`pfemkit.io.runlog`)."""
+    logger = logging.getLogger("pfemkit")
+    level = logging.INFO if verbose else logging.WARNING
+    logger.setLevel(level)
     console = logging.StreamHandler(sys.stderr)
-    console.setLevel(logging.INFO if verbose else logging.WARNING)
+    console.setLevel(level)
     console.setFormatter(logging.Formatter("pfemkit: %(levelname)s: %(message)s"))
-    root.addHandler(console)
-    return [handler, console]
+    logger.addHandler(console)
+    return [console]
 
 
 def remove_handlers(handlers):

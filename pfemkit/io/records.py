@@ -8,6 +8,7 @@ import numpy as np
 from .. import __version__
 from ..timing import STEP_PHASES
 from .atomic import write_text
+from .columns import unit_of
 
 
 def history_row(
@@ -30,7 +31,7 @@ def history_row(
         "newton_failed": outcome.failed_iterations,
         "cutbacks": cutbacks,
         "substeps": outcome.substeps,
-        "dt_min": outcome.dt_min,
+        "dt_min": float(f"{outcome.dt_min:.12g}"),
         "n_free_particles": int(n_free),
         "n_dropped_elements": mesh.n_dropped,
         "n_detached_elements": mesh.n_detached,
@@ -79,12 +80,34 @@ def differing_keys(a, b, prefix="") -> list[str]:
 
 
 def resume_hash(scene):
-    """A digest of the scene without ``[solver]`` and ``[output]``: what a resumed run must share."""
+    """A digest of the scene without ``[solver]`` and ``[output]``: what a resumed run must share.
+
+    When no load depends on the end time (:func:`extendable`), the step
+    count and the end time are replaced by the step length, so that a run
+    can be resumed with more steps of the same length (a finished run
+    extended).
+    """
     import hashlib
 
     source = {k: v for k, v in scene.source.items() if k not in ("solver", "output")}
+    if extendable(scene):
+        time = {k: v for k, v in source.get("time", {}).items() if k not in ("steps", "t_end")}
+        source["time"] = {**time, "step_length": f"{scene.time.dt:.12g}"}
     text = json.dumps(source, sort_keys=True, default=str) + __version__
     return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def extendable(scene) -> bool:
+    """Whether the scene's loads are the same whatever its end time (so more steps extend the run).
+
+    The default ``time.amplitude`` ramps to 1 at ``t_end``: a boundary that
+    follows it (any but a ``velocity`` one without its own amplitude) would
+    be loaded differently with another end time.
+    """
+    if "amplitude" in scene.source.get("time", {}):
+        return True
+    own = {b.get("name"): "amplitude" in b for b in scene.source.get("boundary", []) if isinstance(b, dict)}
+    return all(b.kind == "velocity" or own.get(b.name, False) for b in scene.boundaries)
 
 
 STATUSES = ("running", "converged", "stopped", "interrupted", "aborted")
@@ -145,6 +168,7 @@ def write_summary(out, header, history, particles, triangles, status, message, w
         "n_particles": len(particles),
         "n_elements": int(len(triangles)),
         "final_time": float(history.rows[-1][history.columns.index("time")]) if len(history) else 0.0,
+        "units": {column: unit_of(column) for column in history.columns},  # docs/output.md says what each is
     }
     if status != "running":
         # per step, the iterations of attempts that were cut back included (each one is a factorisation)

@@ -9,11 +9,13 @@ VTK frame on output steps, the ``history.csv`` row, the checkpoint, and
 ``summary.json`` with status ``running``); leaving it writes the final
 summary (``converged``, ``stopped``, ``interrupted`` or ``aborted``),
 whatever ended the run.
+It also writes ``run.log`` (:mod:`pfemkit.io.runlog`) while the run lasts.
 Without a folder (``out=None``) it only keeps the history in memory.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import os
@@ -29,7 +31,8 @@ from .checkpoint import FILENAME as CHECKPOINT
 from .checkpoint import Checkpoint, load_checkpoint, save_checkpoint
 from .folder import clear_previous_run, prepare_output
 from .history import History, HistoryWriter
-from .records import differing_keys, resume_hash, summary_header, write_summary
+from .records import differing_keys, extendable, resume_hash, summary_header, write_summary
+from .runlog import run_log
 from .series import OutputSeries
 
 log = logging.getLogger(__name__)
@@ -62,6 +65,7 @@ class RunOutput:
         self._writer = HistoryWriter(os.path.join(self.out, "history.csv"), self.history) if self.out else None
         self._start = clock.perf_counter()
         self.state: RunState | None = None
+        self._log = contextlib.ExitStack()
 
     def __enter__(self) -> RunOutput:
         return self
@@ -73,6 +77,7 @@ class RunOutput:
             saved = load_checkpoint(out, steps=scene.time.steps)
             if saved.scene_hash != self._resume_hash:
                 raise PfemkitError(f"cannot resume in {out}: {self._what_differs()}")
+            self._log.enter_context(run_log(out, append=True))
             initial = RunState(saved.particles, saved.triangles, saved.stress)
             self.history.columns, self.history.rows = saved.history.columns, saved.history.rows
             self.first_step, self.earlier_wall = saved.step + 1, saved.wall_time
@@ -85,11 +90,14 @@ class RunOutput:
             if os.path.lexists(os.path.join(out, CHECKPOINT)):
                 os.unlink(os.path.join(out, CHECKPOINT))
             clear_previous_run(out, [scene.name])
+            self._log.enter_context(run_log(out))
         self.state = initial  # from here on, the summary reports this run
         if out:  # the validated input beside the results: a run can be reproduced and recognised
             text = json.dumps(scene.source, indent=2, sort_keys=True, default=str) + "\n"
             write_text(os.path.join(out, "scene.json"), text)
             if not self.resume:
+                if self.series:
+                    self.series.write_initial(initial.particles, initial.triangles)
                 self._checkpoint(0, 0.0)  # so that even a run stopped in its first step can be resumed
             self._summary()
         return self.state
@@ -135,7 +143,7 @@ class RunOutput:
         log.error(message)
 
     def _what_differs(self) -> str:
-        """Which keys of the scene differ from the interrupted run's (its ``scene.json``), for the refusal."""
+        """Which keys of the scene differ from the earlier run's (its ``scene.json``), for the refusal."""
         from .inputs import MAX_SCENE_BYTES, InputError, read_text
 
         try:
@@ -149,7 +157,10 @@ class RunOutput:
         if not keys:  # the same input: another pfemkit version wrote the checkpoint
             return "the checkpoint was written by another pfemkit version"
         shown = ", ".join(keys[:8]) + (f" and {len(keys) - 8} more" if len(keys) > 8 else "")
-        return f"the scene differs from the interrupted run's in {shown} (only [solver] and [output] may change)"
+        allowed = "[solver] and [output] may change"
+        if extendable(self.scene):
+            allowed += ", and time.steps with time.t_end if the step length stays the same"
+        return f"the scene differs from the earlier run's in {shown} (only {allowed})"
 
     def _summary(self) -> None:
         s = self.state
@@ -178,11 +189,14 @@ class RunOutput:
                 self.message = f"interrupted ({exc})" if str(exc) else "interrupted"
             else:
                 self.status, self.message = "aborted", f"aborted: {type(exc).__name__}: {exc}"
-        if self.out and self.state is not None:
-            try:
-                self._summary()
-            except OSError as failure:  # the disk that failed the run fails this too: report the first cause
-                if exc is None:
-                    raise
-                log.error("could not write summary.json: %s", failure)
+        try:
+            if self.out and self.state is not None:
+                try:
+                    self._summary()
+                except OSError as failure:  # the disk that failed the run fails this too: report the first cause
+                    if exc is None:
+                        raise
+                    log.error("could not write summary.json: %s", failure)
+        finally:
+            self._log.close()
         return False

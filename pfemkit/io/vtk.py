@@ -7,7 +7,13 @@ written atomically, so the series on disk is valid after every step.
 A run writes three series: ``<name>.pvd`` (the FE mesh with point and
 cell fields), ``<name>_particles.pvd`` (the particle cloud as vertex cells,
 free particles included) and, with a tool, ``<name>_tool.pvd`` (its outline
-as line cells; the tool is fixed, so every entry points to one file).
+as line cells with the contact force on each segment). docs/paraview.md
+lists the fields, their units and how to open the series.
+
+Every file holds the field data ``TimeValue`` (the time, which ParaView
+shows) and ``step``. Points are in the *current* configuration: the
+``displacement`` field is the motion since t = 0, so ParaView's "Warp By
+Vector" on it would count the motion twice.
 """
 
 import os
@@ -45,7 +51,10 @@ class PVDWriter:
         self._write_index()
 
     def write_cells(self, step, time, points, cells, point_data, cell_data=None):
-        """Write ``cells`` (meshio ``[(type, array)]``) at ``time``; return the file name."""
+        """Write ``cells`` (meshio ``[(type, array)]``) at ``time``; return the file name.
+
+        Integer fields stay integers; everything else is written as float64.
+        """
         import meshio
 
         filename = f"{self.name}_{step:06d}.vtu"
@@ -53,17 +62,28 @@ class PVDWriter:
         mesh = meshio.Mesh(
             pts3,
             [(kind, np.asarray(c, dtype=np.int64)) for kind, c in cells],
-            point_data={k: np.asarray(v, dtype=float) for k, v in point_data.items()},
-            cell_data={k: [np.asarray(v, dtype=float)] for k, v in (cell_data or {}).items()},
+            point_data={k: _typed(v) for k, v in point_data.items()},
+            cell_data={k: [_typed(v)] for k, v in (cell_data or {}).items()},
         )
         target = os.path.join(self.directory, filename)
-        write_with(target, lambda tmp: meshio.write(tmp, mesh, file_format="vtu"))
+
+        def write(tmp):
+            meshio.write(tmp, mesh, file_format="vtu")
+            _add_field_data(tmp, time, step)
+
+        write_with(target, write)
         self.entries.append((float(time), filename))
         self._write_index()
         return filename
 
     def _write_index(self):
-        lines = ['<?xml version="1.0"?>', '<VTKFile type="Collection" version="0.1">', "  <Collection>"]
+        lines = [
+            '<?xml version="1.0"?>',
+            "<!-- pfemkit: points in the current configuration; 'displacement' is the motion since t = 0"
+            " (Warp By Vector would count it twice). Units: the scene's (mm, N, MPa, s). -->",
+            '<VTKFile type="Collection" version="0.1">',
+            "  <Collection>",
+        ]
         for t, f in self.entries:
             lines.append(f'    <DataSet timestep="{t!r}" group="" part="0" file={quoteattr(f)}/>')
         lines += ["  </Collection>", "</VTKFile>", ""]
@@ -71,6 +91,28 @@ class PVDWriter:
 
     def __exit__(self, *exc):
         return False
+
+
+def _add_field_data(path, time, step):
+    """Put ``TimeValue`` and ``step`` into the file's FieldData (meshio 5 reads field data but does not write it)."""
+    with open(path, encoding="ascii") as fh:
+        text = fh.read()
+    block = (
+        "<FieldData>"
+        f'<DataArray type="Float64" Name="TimeValue" NumberOfTuples="1" format="ascii">{float(time)!r}</DataArray>'
+        f'<DataArray type="Int64" Name="step" NumberOfTuples="1" format="ascii">{int(step)}</DataArray>'
+        "</FieldData>"
+    )
+    head = "<UnstructuredGrid>"
+    if head not in text:  # pragma: no cover - another meshio layout: the .pvd still carries the time
+        return
+    with open(path, "w", encoding="ascii") as fh:
+        fh.write(text.replace(head, head + block, 1))
+
+
+def _typed(values):
+    a = np.asarray(values)
+    return a if np.issubdtype(a.dtype, np.integer) else a.astype(float)
 
 
 def read_pvd(path):

@@ -70,14 +70,14 @@ def simulate(scene, out=None, *, overwrite: bool = False, resume: bool = False, 
     """
     scene = load_scene(scene)
     parts = Parts.of(scene)
-    steps, dt = scene.time.steps, scene.time.dt
+    steps = scene.time.steps
     solve = partial(solve_step, parts)
     with RunOutput(scene, out, overwrite=overwrite, resume=resume) as run:
         initial = parts.initial_particles()
         state = run.begin(RunState(initial, scene.domain.triangles, np.zeros((len(scene.domain.triangles), 3, 3))))
         log.info("strategies: %s", ", ".join(f"{k} = {v}" for k, v in scene.strategy_names.items()) or "none")
         for step in range(run.first_step, steps + 1):
-            t0, t1 = (step - 1) * dt, step * dt
+            t0, t1 = scene.time.time_of(step - 1), scene.time.time_of(step)
             step_start = clock.perf_counter()
             particles = state.particles
             try:
@@ -99,7 +99,7 @@ def simulate(scene, out=None, *, overwrite: bool = False, resume: bool = False, 
             t_output = run.write_frame(step, t1, state, outcome, refinement.n_inserted)  # 8
             times = {**mesh.times, **outcome.times, "refine": refinement.seconds, "output": t_output}
             row = history_row(
-                scene, step, t1, t1 - t0, refined, mesh, outcome, cutbacks, quality,
+                scene, step, t1, float(f"{t1 - t0:.12g}"), refined, mesh, outcome, cutbacks, quality,
                 refinement.n_inserted, refinement.n_relocated, times, holes=holes,
             )  # fmt: skip
             run.record(step, state, row, step_start)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import logging
 import time as clock
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -114,6 +114,7 @@ def solve_step(parts: Parts, particles: Particles, triangles: np.ndarray, t0: fl
     if contact is not None:
         with phase("contact"):
             report = contact.finish(x1_local)
+        report = _on_all_particles(report, active, len(particles))
     moved = moved_particles(parts, particles, active, tri, bases, element_cols, ev, z, x1_local, dt)
     done = clock.perf_counter()
     return StepOutcome(
@@ -129,6 +130,16 @@ def solve_step(parts: Parts, particles: Particles, triangles: np.ndarray, t0: fl
         len(rounds) - 1,
         {"solve": solved - start, "transfer": done - solved},
     )
+
+
+def _on_all_particles(report: ContactReport, active: np.ndarray, n: int) -> ContactReport:
+    """``report`` with its per-particle forces on the whole cloud (zero off the step's mesh)."""
+    local = report.particle_forces
+    if local is None or np.shape(local) != (len(active), 2):
+        return replace(report, particle_forces=None)  # a plugin's report without them
+    forces = np.zeros((n, 2))
+    forces[active] = local
+    return replace(report, particle_forces=forces)
 
 
 def _out_of_tool(parts: Parts, x_n: np.ndarray):

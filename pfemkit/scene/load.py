@@ -24,7 +24,7 @@ from ..io.inputs import MAX_SCENE_BYTES, read_text
 from .domain import NAME, read_amplitude, read_boundary, read_domain, read_probe
 from .extends import resolve as resolve_extends
 from .model import Amplitude, OutputSpec, Scene, SolverOptions, TimeSpec
-from .overrides import apply_overrides
+from .overrides import apply_overrides, set_keys
 from .pfem import read_strategies, read_tool
 from .reader import TableReader
 
@@ -71,7 +71,7 @@ def load_scene(scene: str | os.PathLike | dict | Scene, overrides: Sequence[str]
         overrides = [overrides]
     if isinstance(scene, Scene):
         if overrides:
-            return load_scene(scene.source, overrides)
+            return _build(apply_overrides(scene.source, overrides), scene.base_dir)
         return scene
     base_dir = "."
     if isinstance(scene, (str, os.PathLike)):
@@ -114,8 +114,23 @@ def _build(data, base_dir):
     root.done()
     return Scene(
         name, material, formulation, domain, boundaries, probes, time, output, solver, data,
-        strategies=strategies, tool=tool,
+        strategies=strategies, tool=tool, base_dir=base_dir,
     )  # fmt: skip
+
+
+def derive(scene: Scene, changes: dict) -> Scene:
+    """A new scene: ``scene`` with ``changes`` applied and validated again (``scene`` is not modified).
+
+    ``changes`` maps key paths, as ``--set`` takes them (``"strategies.boundary.kind"``,
+    ``"boundary[0].velocity"``, ``"material.yield_stress"``), to Python values::
+
+        alpha2 = pfemkit.derive(scene, {"name": "alpha2", "strategies.boundary": {"kind": "alpha-2"}})
+    """
+    if not isinstance(scene, Scene):
+        scene = load_scene(scene)
+    if not isinstance(changes, dict):
+        raise SceneError("", f"changes are a dict of key paths to values, got {type(changes).__name__}")
+    return _build(set_keys(scene.source, changes), scene.base_dir)
 
 
 def _part(root, key, name_key, default):

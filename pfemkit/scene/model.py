@@ -117,6 +117,15 @@ class TimeSpec:
         """Nominal step size."""
         return self.t_end / self.steps
 
+    def time_of(self, step: int) -> float:
+        """The time at the end of ``step``, rounded to 12 significant digits.
+
+        ``step * dt`` carries the round-off of ``dt`` (0.35000000000000003
+        for step 35 of 145 over 1.45); rounding makes the times the
+        ``.pvd`` index and ``history.csv`` show the ones the scene means.
+        """
+        return float(f"{self.t_end * step / self.steps:.12g}")
+
 
 @dataclass(frozen=True)
 class SolverOptions:
@@ -169,6 +178,7 @@ class Scene:
     source: dict = field(compare=False, repr=False)
     strategies: dict = field(default_factory=dict)
     tool: RigidTool | None = None
+    base_dir: str = field(default=".", compare=False, repr=False)  # what relative paths in source are relative to
 
     @property
     def is_pfem(self) -> bool:

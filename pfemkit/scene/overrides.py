@@ -25,12 +25,27 @@ def apply_overrides(data, assignments):
     ``boundary.1.traction``, ``boundary[1].traction`` (the form errors print)
     or ``boundary.load.traction``.
     """
-    data = copy.deepcopy(data)
+    pairs = []
     for assignment in assignments:
         key, sep, text = assignment.partition("=")
         key = key.strip()
         if not sep or not key:
             raise SceneError("--set", f"expected KEY=VALUE, got {assignment!r}")
+        pairs.append((key, parse_value(text.strip())))
+    return _assigned(data, pairs)
+
+
+def set_keys(data, changes):
+    """Return a copy of ``data`` with ``changes`` ``{"a.b.c": value}`` applied (Python values, not TOML text)."""
+    for key in changes:
+        if not isinstance(key, str) or not key.strip():
+            raise SceneError("", f"a change's key is a key path like 'material.nu', got {key!r}")
+    return _assigned(data, [(key.strip(), copy.deepcopy(value)) for key, value in changes.items()])
+
+
+def _assigned(data, pairs):
+    data = copy.deepcopy(data)
+    for key, value in pairs:
         parts = _key_parts(key)
         node = data
         for depth, part in enumerate(parts[:-1]):
@@ -42,7 +57,6 @@ def apply_overrides(data, assignments):
             if not isinstance(node, (dict, list)):
                 raise SceneError(where, f"is a value, cannot set {key!r} inside it")
         last = parts[-1]
-        value = parse_value(text.strip())
         if isinstance(node, list):
             index = _list_index(node, last, key)
             node[index] = value

@@ -145,6 +145,7 @@ class ContactReport:
     tool_force: np.ndarray  # (2,) the force the workpiece exerts on the tool
     n_active: int  # particles carrying a contact force
     penetration: float  # largest penetration of a particle into the tool
+    particle_forces: np.ndarray | None = None  # (n, 2) the tool's force on each particle of the step
 
 
 class ContactModel(ABC):
@@ -226,4 +227,5 @@ class ContactStep(ABC):
             tool_force=-f.sum(axis=0),
             n_active=int(np.count_nonzero(np.any(f != 0.0, axis=1))),
             penetration=self.penetration(x),
+            particle_forces=f,
         )

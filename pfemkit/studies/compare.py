@@ -169,15 +169,25 @@ def write_table(rows, out):
     return checked
 
 
-def run_scenes(paths, out, *, rerun=False, progress_factory=None, overrides=()):
-    """Run every scene into ``out/<name>`` (or reuse a finished run with the same scene hash)."""
+def run_scenes(scenes, out, *, rerun=False, progress_factory=None, overrides=()):
+    """Run every scene into ``out/<name>`` (or reuse a finished run with the same scene hash).
+
+    ``scenes`` are paths, dicts or :class:`~pfemkit.scene.Scene` objects,
+    each validated (with ``overrides``) before any of them runs; their
+    names must differ, as each names its folder.
+    """
+    from ..errors import SceneError
     from ..io.records import scene_hash
     from ..loop import simulate
     from ..scene import load_scene
 
+    loaded = [load_scene(s, list(overrides)) for s in scenes]
+    names = [s.name for s in loaded]
+    for i, name in enumerate(names):
+        if name in names[:i]:
+            raise SceneError("name", f"two scenes of the comparison are named {name!r}; give each its own name")
     records = []
-    for path in paths:
-        scene = load_scene(path, list(overrides))
+    for scene in loaded:
         target = os.path.join(out, scene.name)
         if not rerun and finished_run(target, scene_hash(scene)):
             log.info("reusing the finished run of %s in %s", scene.name, target)
@@ -189,19 +199,40 @@ def run_scenes(paths, out, *, rerun=False, progress_factory=None, overrides=()):
     return records
 
 
-def compare(paths, out, *, rerun=False, picture_steps=None, progress_factory=None, overrides=()):
-    """Run ``paths`` and write the comparison into ``out``; return ``(rows, claims)``."""
-    os.makedirs(out, exist_ok=True)
-    try:  # the figures need matplotlib: say so before any scene runs
-        import matplotlib  # noqa: F401
-    except ImportError:
-        from ..errors import PfemkitError
+@dataclass(frozen=True)
+class Comparison:
+    """What :func:`compare` returns: the table, the paper's claims checked, and where the files are."""
 
-        raise PfemkitError("compare draws figures with matplotlib: pip install 'pfemkit[viz]'") from None
-    records = run_scenes(paths, out, rerun=rerun, progress_factory=progress_factory, overrides=overrides)
+    rows: list  # one dict per scene: the columns of comparison.csv
+    claims: list  # (claim, holds, evidence) of the paper's section 4
+    table: str  # path of comparison.md
+    figures: list  # paths of the PNG figures
+    runs: list  # the runs' folders, in the order of the scenes
+
+    def __iter__(self):  # ``rows, claims = compare(...)`` as before
+        return iter((self.rows, self.claims))
+
+
+def compare(scenes, out, *, rerun=False, picture_steps=None, progress_factory=None, overrides=()) -> Comparison:
+    """Run ``scenes`` (paths, dicts or Scenes) and write the comparison into ``out``.
+
+    Each scene runs in ``out/<name>`` (a finished run of the same scene hash
+    is reused unless ``rerun``); ``overrides`` (``"key=value"`` strings) apply
+    to every scene; ``picture_steps`` chooses the steps of the mesh pictures.
+    Writes ``comparison.csv``, ``comparison.md`` and the figures; returns a
+    :class:`Comparison`::
+
+        result = pfemkit.compare([pfem, apfem], "out/compare")
+        result.rows[0]["cutting_force_mean"], result.figures
+    """
+    from ..plots.backend import require_matplotlib
+
+    require_matplotlib()  # the figures need it: say so before any scene runs
+    os.makedirs(out, exist_ok=True)
+    records = run_scenes(scenes, out, rerun=rerun, progress_factory=progress_factory, overrides=overrides)
     rows = [metrics(r) for r in records]
     checked = write_table(rows, out)
     from .figures import write_figures
 
-    write_figures(records, out, picture_steps=picture_steps)
-    return rows, checked
+    figures = write_figures(records, out, picture_steps=picture_steps)
+    return Comparison(rows, checked, os.path.join(out, "comparison.md"), figures, [r.directory for r in records])

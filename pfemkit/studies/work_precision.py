@@ -241,11 +241,12 @@ def write_study(rows, ref, out, key):
     for r in rows:
         w.writerow([r.get("value") if c == key else r.get(c, "") for c in cols])
     write_text(os.path.join(out, "study.csv"), buffer.getvalue())
-    import matplotlib
+    from matplotlib.ticker import FuncFormatter
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from ..plots.backend import pyplot
 
+    plt = pyplot()
+    plain = FuncFormatter(lambda v, _: f"{v:g}")  # 2, 5, 20 on log axes, not 2x10^0
     fig, axes = plt.subplots(1, 2, figsize=(10.5, 4.0))
     for ax, err, label in zip(axes, ("force_error", "sigma_error"), ("cutting force", "σxx at the sample points")):
         for variant in sorted({r["variant"] for r in rows}):
@@ -261,6 +262,10 @@ def write_study(rows, ref, out, key):
                     ax.annotate(f"{vi:g}", (ti, ei), fontsize=7, xytext=(3, 3), textcoords="offset points")
         ax.set_xlabel("wall time [s]")
         ax.set_ylabel(f"relative error, {label}")
+        for axis in (ax.xaxis, ax.yaxis):
+            axis.set_major_formatter(plain)
+            axis.set_minor_formatter(plain)
+        ax.tick_params(which="minor", labelsize=7)
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=8)
     if ref is not None:
@@ -270,12 +275,40 @@ def write_study(rows, ref, out, key):
     plt.close(fig)
 
 
-def study(scene_path, key, values, variants, out, *, scheduler=None, workers=None, rerun=False):
-    """The whole study; returns ``(rows, reference)``."""
+@dataclass(frozen=True)
+class Study:
+    """What :func:`study` returns: one row per member, the reference row, and where the files are."""
+
+    rows: list  # per member: variant, value, converged, wall_time, force, errors, ...
+    reference: dict | None  # the member the errors are measured against
+    table: str  # path of study.csv
+    figure: str  # path of work_precision.png
+
+    def __iter__(self):  # ``rows, reference = study(...)`` as before
+        return iter((self.rows, self.reference))
+
+
+def study(
+    scene, key, values, variants=("pfem", "apfem"), out="study", *, scheduler=None, workers=None, rerun=False
+) -> Study:
+    """Run the family of ``scene`` over ``values`` of ``key`` for each variant, on Dask; write and return it.
+
+    ``scene`` is a scene file, dict or Scene; ``key`` a key path such as
+    ``"domain.spacing"``; ``variants`` any of ``"pfem"`` and ``"apfem"``.
+    Members run in ``out/runs/<scene hash>`` (finished ones are reused
+    unless ``rerun``), on a LocalCluster of ``workers`` or the cluster at
+    ``scheduler``. Writes ``study.csv`` and ``work_precision.png``::
+
+        s = pfemkit.study("examples/cutting_pfem_alpha1.toml", "domain.spacing", [0.15, 0.1], out="out/study")
+        [(r["variant"], r["value"], r["force_error"]) for r in s.rows]
+    """
+    from ..plots.backend import require_matplotlib
+
+    require_matplotlib()
     check_cluster(scheduler, workers)
-    members = family(scene_path, key, values, variants)
+    members = family(scene, key, values, variants)
     check_cluster(scheduler, workers)
     rows = execute(members, out, scheduler=scheduler, workers=workers, rerun=rerun)
     ref = add_errors(rows)
     write_study(rows, ref, out, key)
-    return rows, ref
+    return Study(rows, ref, os.path.join(out, "study.csv"), os.path.join(out, "work_precision.png"))

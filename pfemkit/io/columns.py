@@ -1,0 +1,90 @@
+"""Every ``history.csv`` column: its unit and what it measures.
+
+:func:`unit_of` and :func:`describe` answer for the fixed columns and the
+per-boundary and per-probe families (``reaction_<name>_x``,
+``probe_<name>_ux``). ``summary.json`` carries the units of its run's
+columns; docs/output.md prints this table (a test keeps the two equal).
+Units are the scene's: mm, N, MPa, s, with forces per unit thickness (N/mm)
+in plane strain.
+"""
+
+import re
+
+from ..timing import STEP_PHASES
+
+_PHASES = {
+    "detect": "boundary detection (alpha shape)",
+    "remesh": "Delaunay remeshing and removal of bad elements",
+    "solve": "the nonlinear solve, failed attempts included",
+    "assemble": "assembly of forces and tangents (part of solve)",
+    "constitutive": "material updates and their tangents (part of solve)",
+    "linear_solve": "sparse factorisations and solves (part of solve)",
+    "contact": "contact forces and their tangents (part of solve)",
+    "transfer": "moving the particles and carrying the state to them",
+    "refine": "A-PFEM insertion",
+    "output": "VTK output of the step",
+}
+
+COLUMNS = {
+    "step": ("1", "step number"),
+    "time": ("s", "time at the end of the step"),
+    "dt": ("s", "step length"),
+    "n_particles": ("1", "particles after the step (after A-PFEM insertion)"),
+    "n_elements": ("1", "elements of the step's mesh"),
+    "volume": ("mm^2", "area of the workpiece's mesh at the end of the step (volume per unit thickness)"),
+    "newton_iterations": ("1", "Newton iterations of the step's converged (sub)steps"),
+    "newton_failed": ("1", "Newton iterations spent in attempts that were cut back"),
+    "cutbacks": ("1", "halvings of the step"),
+    "substeps": ("1", "substeps the step took"),
+    "dt_min": ("s", "the shortest substep"),
+    "n_free_particles": ("1", "particles of the step's cloud in no element"),
+    "n_dropped_elements": ("1", "bad elements removed at the tool"),
+    "n_detached_elements": ("1", "elements of pieces that lost contact with the driven body"),
+    "n_inserted": ("1", "particles A-PFEM inserted in the step"),
+    "n_relocated": ("1", "particles the refiner moved (tool-edge insertion)"),
+    "min_angle": ("deg", "smallest angle of the step's mesh as built"),
+    "spurious_holes": ("1", "hole loops larger than 0.05 h^2 at the end of the step"),
+    "tool_force_x": ("N/mm", "force the workpiece exerts on the tool, x (the cutting force F_c)"),
+    "tool_force_y": ("N/mm", "force the workpiece exerts on the tool, y (the thrust force F_t)"),
+    "contact_particles": ("1", "particles pressing on the tool"),
+    "max_penetration": ("mm", "deepest penetration of a particle into the tool"),
+    "augmentations": ("1", "augmented-Lagrangian rounds after the first solve"),
+    **{f"time_{p}": ("s", f"wall time: {_PHASES[p]}") for p in STEP_PHASES},
+    "step_wall_time": ("s", "wall time of the step"),
+    "wall_time": ("s", "wall time since the run started (resumed parts included)"),
+}
+"""``column -> (unit, description)`` for the fixed columns."""
+
+FAMILIES = (
+    (re.compile(r"reaction_(.+)_([xy])"), "N/mm", "force boundary {0} exerts on the workpiece, {1}"),
+    (re.compile(r"probe_(.+)_u([xy])"), "mm", "displacement of probe {0} since t = 0, {1}"),
+)
+
+
+def _lookup(column):
+    if column in COLUMNS:
+        return COLUMNS[column]
+    for pattern, unit, text in FAMILIES:
+        match = pattern.fullmatch(column)
+        if match:
+            return unit, text.format(*match.groups())
+    raise KeyError(f"history column {column!r} is not documented in pfemkit.io.columns")
+
+
+def unit_of(column: str) -> str:
+    """The unit of a ``history.csv`` column (``"1"`` for counts and ratios)."""
+    return _lookup(column)[0]
+
+
+def describe(column: str) -> str:
+    """What a ``history.csv`` column measures."""
+    return _lookup(column)[1]
+
+
+def markdown_table() -> str:
+    """The column table of docs/output.md."""
+    lines = ["| column | unit | meaning |", "|---|---|---|"]
+    lines += [f"| `{c}` | {u} | {d} |" for c, (u, d) in COLUMNS.items()]
+    lines += ["| `reaction_<name>_x`, `_y` | N/mm | force the boundary `<name>` exerts on the workpiece |"]
+    lines += ["| `probe_<name>_ux`, `_uy` | mm | displacement of the probe `<name>` since t = 0 |"]
+    return "\n".join(lines)

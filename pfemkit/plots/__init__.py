@@ -1,0 +1,1 @@
+"""Figures of runs with matplotlib (the ``viz`` extra): fields on the mesh, quick looks, comparisons."""
