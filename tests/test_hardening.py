@@ -41,7 +41,7 @@ def one_line(capsys, code, expected):
 def finished(tmp_path, name="o", scene=SHORT):
     path = write(tmp_path, scene)
     out = tmp_path / name
-    assert main(["run", path, "--out", str(out), "--quiet"]) == 0
+    assert main(["run", path, "--out", str(out), "--quiet", "--no-figures"]) == 0
     return path, out
 
 
@@ -158,7 +158,7 @@ def _damaged_checkpoints():
 def test_a_damaged_checkpoint_is_refused_in_one_line(tmp_path_factory, capsys, damage):
     tmp = tmp_path_factory.mktemp("ck")
     path, out = finished(tmp, scene=dict(SHORT, time={"steps": 2}))
-    main(["run", path, "--out", str(out), "--quiet", "--overwrite", "--set", "time.steps=1"])
+    main(["run", path, "--out", str(out), "--quiet", "--no-figures", "--overwrite", "--set", "time.steps=1"])
     capsys.readouterr()
     target = out / FILENAME
     raw = target.read_bytes()

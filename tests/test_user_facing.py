@@ -133,7 +133,9 @@ def test_resume_of_a_finished_run_says_so_and_more_steps_extend_it(cli_run, tmp_
     capsys.readouterr()
     line = one_error_line(
         capsys,
-        main(["run", CUTTING, "--out", str(extended), "--resume", "--set", "time.steps=12", "--set", "time.t_end=0.07"]),
+        main(
+            ["run", CUTTING, "--out", str(extended), "--resume", "--set", "time.steps=12", "--set", "time.t_end=0.07"]
+        ),
         2,
         "time.steps",
     )

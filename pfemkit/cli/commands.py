@@ -21,7 +21,9 @@ def _run(args):
         if not os.path.isdir(args.out):
             raise PfemkitError(f"cannot resume: output directory {args.out} does not exist")
         saved = load_checkpoint(args.out, steps=scene.time.steps)  # refuse before the log of the earlier run is touched
-        if saved.step >= scene.time.steps:
+        from ..io.records import resume_hash
+
+        if saved.step >= scene.time.steps and saved.scene_hash == resume_hash(scene):  # (else refused below)
             print(
                 f"pfemkit: the run in {args.out} has completed all {saved.step} steps: nothing to resume "
                 "(to extend it, raise time.steps and time.t_end together, keeping the step length)",
