@@ -99,6 +99,7 @@ def test_vtk_series_show_mesh_particles_and_tool(short_run):
     # point and cell fields have distinct names: the element values are element_*
     assert not set(m.point_data) & set(m.cell_data)
     assert "element_sigma_xx" in m.cell_data and float(m.field_data["TimeValue"][0]) == 0.25
+    assert int(m.field_data["step"][0]) == 25 and str(m.field_data["configuration"][0]).startswith("current")
     assert m.n_cells == result.history["n_elements"][-1]
     cloud.set_active_time_value(cloud.time_values[-1])
     c = cloud.read()[0]
