@@ -30,6 +30,8 @@ def render_frames(items, path, *, field=FIELD):
         ax = axes[k // columns][k % columns]
         art = draw_field(ax, frame, field, outline, limits=limits, colorbar=False)
         ax.set_title(title, fontsize=9)
+        if k % columns:
+            ax.set_ylabel("")  # the row shares the first panel's
     for k in range(len(items), rows * columns):
         axes[k // columns][k % columns].set_visible(False)
     name = field.removeprefix("element_").replace("_", " ")
@@ -61,13 +63,13 @@ def write_figures(records, out, *, picture_steps=None):
     ax.grid(alpha=0.3)
     paths.append(save(fig, os.path.join(out, "volume.png")))
     # Fig. 9: forces against the length of cut, and computation time
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11.0, 4.0))
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11.0, 4.4))
     for run in records:
         h = run.history
         x, xlabel = travel(run.directory, h)
-        (line,) = a.plot(x, h["tool_force_x"], label=f"{run.name} F_c")
-        a.plot(x, h["tool_force_y"], "--", color=line.get_color(), label=f"{run.name} F_t")
-        b.plot(x, h["wall_time"], label=run.name)
+        (line,) = a.plot(x, h["tool_force_x"], linewidth=1.0)
+        a.plot(x, h["tool_force_y"], "--", color=line.get_color(), linewidth=0.8)
+        b.plot(x, h["wall_time"], color=line.get_color(), label=run.name)
     a.set_xlabel(xlabel)
     a.set_ylabel("force on the tool [N/mm]")
     a.set_title("(a) cutting force F_c (solid) and thrust F_t (dashed)", fontsize=9)
@@ -76,7 +78,9 @@ def write_figures(records, out, *, picture_steps=None):
     b.set_title("(b) computation time", fontsize=9)
     for axis in (a, b):
         axis.grid(alpha=0.3)
-        axis.legend(fontsize=7)
+    # one legend for both panels, under them: the colours name the runs
+    fig.legend(*b.get_legend_handles_labels(), loc="lower center", ncol=min(3, len(records)), fontsize=8)
+    fig.tight_layout(rect=(0, 0.06 + 0.045 * ((len(records) - 1) // 3), 1, 1))
     paths.append(save(fig, os.path.join(out, "force_and_time.png")))
     return paths
 
