@@ -99,7 +99,7 @@ def test_vtk_series_show_mesh_particles_and_tool(short_run):
     # point and cell fields have distinct names: the element values are element_*
     assert not set(m.point_data) & set(m.cell_data)
     assert "element_sigma_xx" in m.cell_data and float(m.field_data["TimeValue"][0]) == 0.25
-    assert int(m.field_data["step"][0]) == 25 and str(m.field_data["configuration"][0]).startswith("current")
+    assert int(m.field_data["step"][0]) == 25 and int(m.field_data["current_configuration"][0]) == 1
     assert m.n_cells == result.history["n_elements"][-1]
     cloud.set_active_time_value(cloud.time_values[-1])
     c = cloud.read()[0]
@@ -119,6 +119,14 @@ def test_vtk_series_show_mesh_particles_and_tool(short_run):
     on_tool = t.cell_data["contact_force"][:, :2]
     np.testing.assert_allclose(on_tool.sum(axis=0), -total, rtol=1e-12, atol=1e-9)
     assert 0 < np.count_nonzero(np.any(on_tool != 0, axis=1)) < t.n_cells
+    # meshio, which pfemkit reads its own output with, reads every file and its field data
+    import meshio
+
+    from pfemkit.io.vtk import read_pvd
+
+    for suffix in ("", "_particles", "_tool"):
+        for t_frame, path in read_pvd(out / f"{name}{suffix}.pvd"):
+            assert float(meshio.read(path).field_data["TimeValue"][0]) == t_frame
     # the t = 0 frame is the cloud at rest on the initial mesh
     mesh.set_active_time_value(0.0)
     m0 = mesh.read()[0]

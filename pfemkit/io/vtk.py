@@ -11,7 +11,7 @@ as line cells with the contact force on each segment). docs/paraview.md
 lists the fields, their units and how to open the series.
 
 Every file holds the field data ``TimeValue`` (the time, which ParaView
-shows), ``step`` and ``configuration`` (:data:`CONFIGURATION`). Points are in the *current* configuration: the
+shows), ``step`` and ``current_configuration`` = 1. Points are in the *current* configuration: the
 ``displacement`` field is the motion since t = 0, so ParaView's "Warp By
 Vector" on it would count the motion twice.
 """
@@ -93,21 +93,16 @@ class PVDWriter:
         return False
 
 
-CONFIGURATION = "current: points are where the material is at TimeValue; displacement is the motion since t = 0"
-"""The ``configuration`` field data of every file (docs/paraview.md)."""
-
-
 def _add_field_data(path, time, step):
     """Put ``TimeValue`` and ``step`` into the file's FieldData (meshio 5 reads field data but does not write it)."""
     with open(path, encoding="ascii") as fh:
         text = fh.read()
-    # a VTK string array in ASCII: the characters' codes, each string ended by a 0
-    chars = " ".join(str(b) for b in CONFIGURATION.encode("ascii")) + " 0"
     block = (
         "<FieldData>"
         f'<DataArray type="Float64" Name="TimeValue" NumberOfTuples="1" format="ascii">{float(time)!r}</DataArray>'
         f'<DataArray type="Int64" Name="step" NumberOfTuples="1" format="ascii">{int(step)}</DataArray>'
-        f'<Array type="String" Name="configuration" NumberOfTuples="1" format="ascii">{chars}</Array>'
+        # 1: points in the current configuration (a number, not a VTK string array, which meshio cannot read)
+        '<DataArray type="Int8" Name="current_configuration" NumberOfTuples="1" format="ascii">1</DataArray>'
         "</FieldData>"
     )
     head = "<UnstructuredGrid>"
