@@ -114,6 +114,19 @@ class RigidTool:
         )
 
     @property
+    def rake_face(self) -> tuple[int, np.ndarray, np.ndarray]:
+        """``(segment, base, direction)``: the outline segment of the rake face, its lower end
+        (where it meets the edge's arc) and its unit direction up the face, ``(sin g, cos g)``."""
+        g = math.radians(self.rake_angle)
+        up = np.array([math.sin(g), math.cos(g)])
+        length = np.linalg.norm(self._d, axis=1)
+        # the rake face runs down the outline (counter-clockwise): the longest segment along -up
+        along = -(self._d @ up) / length
+        candidates = np.flatnonzero(along > 1.0 - 1e-9)
+        k = int(candidates[np.argmax(length[candidates])]) if len(candidates) else int(np.argmax(along))
+        return k, self._a[k] + self._d[k], up
+
+    @property
     def lowest_point(self) -> np.ndarray:
         """The tool's lowest point (on the cutting edge)."""
         return self.vertices[np.argmin(self.vertices[:, 1])]

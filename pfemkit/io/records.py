@@ -45,6 +45,8 @@ def history_row(
         "max_penetration": outcome.contact.penetration,
         "augmentations": outcome.augmentations,
     }
+    if scene.tool is not None:
+        row.update(_chip_columns(scene, particles, mesh, outcome))
     for phase in STEP_PHASES:
         row[f"time_{phase}"] = float(times.get(phase, 0.0))
     row["step_wall_time"] = row["wall_time"] = 0.0
@@ -56,6 +58,23 @@ def history_row(
         row[f"probe_{probe.name}_ux"] = float(ux)
         row[f"probe_{probe.name}_uy"] = float(uy)
     return row
+
+
+def _chip_columns(scene, particles, mesh, outcome):
+    """The machining measures of the step (:mod:`pfemkit.machining`), on the mesh the step solved on."""
+    from ..machining import measure
+
+    top = float(scene.domain.points[:, 1].max())  # the surface the tool's depth of cut is measured from
+    m = measure(
+        particles.x, mesh.triangles, outcome.contact.particle_forces, scene.tool, top=top, t0=scene.tool.depth_of_cut
+    )
+    return {
+        "chip_thickness": m.thickness,
+        "chip_thickness_ratio": m.ratio,
+        "shear_angle": m.shear_angle,
+        "contact_length": m.contact_length,
+        "rake_friction_ratio": m.rake_friction_ratio,
+    }
 
 
 def scene_hash(scene):

@@ -110,8 +110,35 @@ def metrics(run):
         "cutting_force_mean": float(h["tool_force_x"][steady].mean()) if steady.any() else float("nan"),
         "thrust_force_mean": float(h["tool_force_y"][steady].mean()) if steady.any() else float("nan"),
         "force_window": f"t = {window.start:.4g} .. {window.end:.4g}",
+        **_steady_and_chip(run, window, steady),
         "converged": bool(run.summary["converged"]),
     }
+
+
+def _steady_and_chip(run, window, steady):
+    """Whether F_c is steady and the chip's means over the steady window.
+
+    Steady: :func:`pfemkit.machining.steadiness` with the steady window (the
+    last half of the cut after first contact) split into two windows, each a
+    quarter of that cut.
+    """
+    from ..machining import steadiness
+    from ..plots.quicklook import travel
+
+    h = run.history
+    x, _ = travel(run.directory, h)
+    halfway = x[np.argmax(h["time"] >= window.start)] if steady.any() else x[-1]
+    quarter = (float(x[-1]) - float(halfway)) / 2.0
+    state = steadiness(x, h["tool_force_x"], window=quarter) if quarter > 0 else None
+    out = {
+        "cutting_force_steady": bool(state.steady) if state else False,
+        "cutting_force_change_percent": 100.0 * state.change if state else float("nan"),
+    }
+    for column in ("chip_thickness_ratio", "shear_angle", "contact_length"):
+        values = h[column][steady] if column in h.columns and steady.any() else np.array([])
+        values = values[np.isfinite(values)]
+        out[f"{column}_mean"] = float(values.mean()) if len(values) else float("nan")
+    return out
 
 
 def claims(rows):

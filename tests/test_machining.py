@@ -1,0 +1,95 @@
+"""The machining measures on constructed cases with known answers, and in a cutting run."""
+
+import math
+import os
+
+import numpy as np
+import pytest
+from scipy.spatial import Delaunay
+
+import pfemkit
+from pfemkit import machining
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SCENE = pfemkit.load_scene(os.path.join(ROOT, "examples", "cutting_pfem_alpha1.toml"))
+TOOL = SCENE.tool
+TOP, T0 = 0.9, 0.45
+
+
+def _frame():
+    _, base, up = TOOL.rake_face
+    return base, up, np.array([-up[1], up[0]])  # normal: out of the rake face, on the chip's side
+
+
+def _strip(thickness, lift=0.0, rows=7, columns=40):
+    """Nodes of a straight chip of ``thickness`` along the rake face (``lift`` off it), meshed by Delaunay."""
+    base, up, normal = _frame()
+    s = np.linspace(0.0, 2.6, columns)  # up the face, past the band's heights
+    n = lift + np.linspace(0.0, thickness, rows)
+    S, N = np.meshgrid(s, n)
+    points = base + S.reshape(-1, 1) * up + N.reshape(-1, 1) * normal
+    return points, Delaunay(points).simplices
+
+
+@pytest.mark.parametrize("thickness, lift", [(0.63, 0.0), (0.3, 0.0), (0.5, 0.07)])
+def test_chip_thickness_of_a_straight_chip(thickness, lift):
+    points, triangles = _strip(thickness, lift)
+    measured = machining.chip_thickness(points, triangles, TOOL, top=TOP, t0=T0)
+    assert measured == pytest.approx(thickness, rel=1e-12)
+
+
+def test_no_chip_no_thickness():
+    base, up, normal = _frame()
+    flat = np.array([[x, y] for x in np.linspace(4.0, 5.4, 15) for y in np.linspace(0.0, 0.9, 10)])
+    assert math.isnan(machining.chip_thickness(flat, Delaunay(flat).simplices, TOOL, top=TOP, t0=T0))
+
+
+def test_shear_angle_is_the_thin_shear_plane_geometry():
+    # the shear plane of length l = t0 / sin(phi) = t_c / cos(phi - g): so r = sin(phi) / cos(phi - g)
+    for phi, g in [(30.0, 10.0), (45.0, 0.0), (22.5, -5.0), (60.0, 20.0)]:
+        r = math.sin(math.radians(phi)) / math.cos(math.radians(phi - g))
+        assert machining.shear_angle(r, g) == pytest.approx(phi, abs=1e-10)
+    assert math.isnan(machining.shear_angle(float("nan"), 10.0))
+
+
+def test_contact_length_and_friction_ratio_on_the_rake_face():
+    base, up, normal = _frame()
+    along = np.array([0.05, 0.2, 0.37, 0.5])
+    points = base + along[:, None] * up + 1e-6 * normal  # just off the face, on the chip's side
+    fn = np.array([30.0, 20.0, 10.0, 0.0])  # the last one does not press
+    ratio = 0.3
+    forces = fn[:, None] * normal + ratio * fn[:, None] * up
+    assert machining.contact_length(points, forces, TOOL) == pytest.approx(0.37, rel=1e-12)
+    assert machining.rake_friction_ratio(points, forces, TOOL) == pytest.approx(ratio, rel=1e-12)
+    assert machining.rake_friction_ratio(points, fn[:, None] * normal, TOOL) == pytest.approx(0.0, abs=1e-15)
+    assert machining.contact_length(points, np.zeros((4, 2)), TOOL) == 0.0
+
+
+def test_steadiness_of_known_histories():
+    x = np.linspace(0.0, 4.0, 401)
+    flat = machining.steadiness(x, np.full_like(x, 300.0), window=0.5)
+    assert flat.steady and flat.change == 0.0 and flat.mean == 300.0
+    # a ramp v = x: the last two half-millimetre windows have means 3.75 and 3.25 (+- the grid)
+    ramp = machining.steadiness(x, x, window=0.5)
+    assert not ramp.steady
+    last, before = x[x > 3.5].mean(), x[(x > 3.0) & (x <= 3.5)].mean()
+    assert ramp.change == pytest.approx((last - before) / before, rel=1e-12)
+    assert ramp.change == pytest.approx(0.5 / 3.25, rel=0.01)
+    # a saturating rise is steady once its change over a window is below 1 %
+    rise = 300.0 * (1.0 - np.exp(-x / 0.4))
+    assert machining.steadiness(x, rise, window=0.5).steady
+    assert not machining.steadiness(x[:101], rise[:101], window=0.5).steady
+    assert not machining.steadiness(x[:60], rise[:60], window=0.5).steady  # shorter than two windows
+
+
+def test_a_frictionless_cut_has_no_tangential_force_on_the_rake_and_a_chip(tmp_path):
+    scene = pfemkit.load_scene(os.path.join(ROOT, "examples", "cutting_pfem_alpha1.toml"), ["output.vtk=false"])
+    result = pfemkit.simulate(pfemkit.derive(scene, {"time.steps": 100, "time.t_end": 1.0}))
+    h = result.history
+    friction = h["rake_friction_ratio"][np.isfinite(h["rake_friction_ratio"])]
+    assert len(friction) > 90 and friction.max() < 1e-12
+    assert 0.2 < np.nanmax(h["contact_length"]) < 1.0  # the chip rides up the rake face
+    # the chip has reached the measuring band (1-2 depths of cut above the surface) by the end
+    t_c, ratio, phi = h["chip_thickness"][-1], h["chip_thickness_ratio"][-1], h["shear_angle"][-1]
+    assert 0.45 * 0.5 < t_c < 0.45 * 3 and ratio == pytest.approx(0.45 / t_c, rel=1e-12)
+    assert phi == pytest.approx(machining.shear_angle(ratio, 10.0), rel=1e-12) and 20.0 < phi < 70.0
