@@ -93,3 +93,33 @@ def test_a_frictionless_cut_has_no_tangential_force_on_the_rake_and_a_chip(tmp_p
     t_c, ratio, phi = h["chip_thickness"][-1], h["chip_thickness_ratio"][-1], h["shear_angle"][-1]
     assert 0.45 * 0.5 < t_c < 0.45 * 3 and ratio == pytest.approx(0.45 / t_c, rel=1e-12)
     assert phi == pytest.approx(machining.shear_angle(ratio, 10.0), rel=1e-12) and 20.0 < phi < 70.0
+
+
+@pytest.mark.slow
+def test_a_long_perfectly_plastic_cut_is_steady_and_near_merchant(tmp_path):
+    """4 mm of cut of the README scene with perfect plasticity (no hardening).
+
+    Measured on this code: F_c steady within 0.3 % over the last two half-millimetre windows,
+    chip ratio 0.51, shear angle 29.2 degrees, and F_c 11.6 % above the thin-shear-plane force
+    k t0 cos(g) / (sin(phi) cos(phi - g)) at that angle (k = sigma_Y / sqrt(3)): the model has
+    no edge radius, whose ploughing adds to the cutting force, so the computed force must lie
+    above it; the bound leaves room for the path-to-path spread (docs/comparison.md).
+    """
+    scene = pfemkit.load_scene(
+        os.path.join(ROOT, "examples", "cutting_pfem_alpha1.toml"),
+        ["time.steps=400", "time.t_end=4.0", "material.hardening_modulus=0", "output.vtk=false"],
+    )
+    h = pfemkit.simulate(scene).history
+    assert len(h) == 400
+    travel, fc = h["time"] * 1.0, h["tool_force_x"]  # the base moves at 1 mm/s
+    steady = machining.steadiness(travel, fc, window=0.5)
+    assert steady.steady and abs(steady.change) < 0.01
+    last = h["time"] > 3.0
+    phi = float(np.nanmean(h["shear_angle"][last]))
+    ratio = h["chip_thickness_ratio"]
+    assert 0.4 < np.nanmean(ratio[last]) < 0.7
+    assert abs(machining.steadiness(travel, ratio, window=0.5).change) < 0.03
+    g = math.radians(10.0)
+    k = 450.0 / math.sqrt(3.0)
+    merchant = k * 0.45 * math.cos(g) / (math.sin(math.radians(phi)) * math.cos(math.radians(phi) - g))
+    assert 1.0 < fc[last].mean() / merchant < 1.2
