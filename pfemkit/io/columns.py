@@ -49,7 +49,10 @@ COLUMNS = {
     "contact_particles": ("1", "particles pressing on the tool"),
     "max_penetration": ("mm", "deepest penetration of a particle into the tool"),
     "augmentations": ("1", "augmented-Lagrangian rounds after the first solve"),
-    "chip_thickness": ("mm", "chip thickness normal to the rake face, 1-2 depths of cut above the surface (with a tool)"),
+    "chip_thickness": (
+        "mm",
+        "chip thickness normal to the rake face, 1-2 depths of cut above the surface (with a tool)",
+    ),
     "chip_thickness_ratio": ("1", "depth of cut over chip thickness (with a tool)"),
     "shear_angle": ("deg", "shear angle of the thin-shear-plane model from the chip ratio (with a tool)"),
     "contact_length": ("mm", "tool-chip contact length along the rake face (with a tool)"),
