@@ -35,13 +35,13 @@ def without_wall_time(path):
 @pytest.fixture(scope="module")
 def uninterrupted(tmp_path_factory):
     out = tmp_path_factory.mktemp("whole") / "run"
-    done = pfemkit("run", SCENE, "--out", str(out), "--quiet")
+    done = pfemkit("run", SCENE, "--out", str(out), "--quiet", "--no-figures")
     assert done.returncode == 0, done.stderr
     return out
 
 
 def test_same_scene_twice_gives_identical_history(uninterrupted, tmp_path):
-    again = pfemkit("run", SCENE, "--out", str(tmp_path / "again"), "--quiet")
+    again = pfemkit("run", SCENE, "--out", str(tmp_path / "again"), "--quiet", "--no-figures")
     assert again.returncode == 0, again.stderr
     assert without_wall_time(uninterrupted / "history.csv") == without_wall_time(tmp_path / "again" / "history.csv")
 
@@ -54,7 +54,7 @@ def test_sigterm_then_resume_matches_an_uninterrupted_run(uninterrupted, tmp_pat
     # -v logs every step's Newton line to stderr; with the pipe shrunk to one page the run blocks
     # once the test stops reading, so it cannot finish before the signal however fast the machine
     proc = subprocess.Popen(
-        [sys.executable, "-m", "pfemkit.cli", "run", SCENE, "--out", str(out), "--quiet", "-v"],
+        [sys.executable, "-m", "pfemkit.cli", "run", SCENE, "--out", str(out), "--quiet", "--no-figures", "-v"],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
@@ -72,16 +72,18 @@ def test_sigterm_then_resume_matches_an_uninterrupted_run(uninterrupted, tmp_pat
     # what it left is valid: the history reads, every series entry exists, a checkpoint is there
     partial = History.read_csv(history)
     assert 8 <= len(partial) < 30
-    assert np.all(np.isfinite(np.array(partial.rows)))
+    from pfemkit.io.columns import MEASURED_WHEN_POSSIBLE
+
+    assert all(np.all(np.isfinite(partial[c])) for c in partial.columns if c not in MEASURED_WHEN_POSSIBLE)
     for _, vtu in read_pvd(out / "small-cut.pvd"):
         assert os.path.isfile(vtu)
     assert (out / "checkpoint.npz").is_file()
     assert '"interrupted (SIGTERM)"' in (out / "summary.json").read_text()
 
-    refused = pfemkit("run", SCENE, "--out", str(out), "--quiet")
+    refused = pfemkit("run", SCENE, "--out", str(out), "--quiet", "--no-figures")
     assert refused.returncode == 2 and "--resume" in refused.stderr
 
-    resumed = pfemkit("run", SCENE, "--out", str(out), "--quiet", "--resume")
+    resumed = pfemkit("run", SCENE, "--out", str(out), "--quiet", "--no-figures", "--resume")
     assert resumed.returncode == 0, resumed.stderr
     whole = History.read_csv(uninterrupted / "history.csv")
     continued = History.read_csv(history)
@@ -117,7 +119,16 @@ def test_resume_without_checkpoint_is_a_clear_error(tmp_path):
 def test_floor_stop_names_step_condition_and_place(tmp_path):
     out = tmp_path / "floor"
     stopped = pfemkit(
-        "run", SCENE, "--out", str(out), "--quiet", "--set", "solver.max_iterations=3", "--set", "solver.max_cutbacks=1"
+        "run",
+        SCENE,
+        "--out",
+        str(out),
+        "--quiet",
+        "--no-figures",
+        "--set",
+        "solver.max_iterations=3",
+        "--set",
+        "solver.max_cutbacks=1",
     )
     assert stopped.returncode == 3, stopped.stderr
     line = [s for s in stopped.stderr.splitlines() if "solver stopped" in s]
@@ -137,7 +148,9 @@ def test_floor_stop_names_step_condition_and_place(tmp_path):
 
 def test_deep_penetration_is_a_failed_substep(tmp_path):
     out = tmp_path / "pen"
-    stopped = pfemkit("run", SCENE, "--out", str(out), "--quiet", "--set", "strategies.contact.max_penetration=1e-9")
+    stopped = pfemkit(
+        "run", SCENE, "--out", str(out), "--quiet", "--no-figures", "--set", "strategies.contact.max_penetration=1e-9"
+    )
     assert stopped.returncode == 3, stopped.stderr
     assert "exceeds strategies.contact.max_penetration" in stopped.stderr and " at (" in stopped.stderr
 
@@ -193,7 +206,7 @@ def _same_run(a_dir, b_dir, name):
     keep = [c for c in a.columns if not c.startswith("time_") and not c.endswith("wall_time")]
     assert a.columns == b.columns and len(a) == len(b)
     for c in keep:
-        assert np.array_equal(a[c], b[c]), c
+        assert np.array_equal(a[c], b[c], equal_nan=True), c
     last_a, last_b = read_pvd(a_dir / f"{name}.pvd")[-1][1], read_pvd(b_dir / f"{name}.pvd")[-1][1]
     ma, mb = meshio.read(last_a), meshio.read(last_b)
     assert np.array_equal(ma.points, mb.points)

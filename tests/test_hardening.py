@@ -41,7 +41,7 @@ def one_line(capsys, code, expected):
 def finished(tmp_path, name="o", scene=SHORT):
     path = write(tmp_path, scene)
     out = tmp_path / name
-    assert main(["run", path, "--out", str(out), "--quiet", "--no-figures"]) == 0
+    assert main(["run", path, "--out", str(out), "--quiet", "--no-figures", "--no-figures"]) == 0
     return path, out
 
 
@@ -57,13 +57,13 @@ def test_a_link_in_the_output_folder_is_replaced_not_followed(tmp_path, capsys, 
     out.mkdir()
     victim.write_text("precious\n")
     os.symlink(victim, out / target)
-    assert main(["run", path, "--out", str(out), "--quiet", "--overwrite"]) == 0
+    assert main(["run", path, "--out", str(out), "--quiet", "--no-figures", "--overwrite"]) == 0
     assert victim.read_text() == "precious\n"
     assert not (out / target).is_symlink()
     # and on resume, where run.log is appended to
     os.symlink(victim, out / "run.log.tmp")
     os.replace(out / "run.log.tmp", out / "run.log")
-    assert main(["run", path, "--out", str(out), "--quiet", "--resume"]) == 0
+    assert main(["run", path, "--out", str(out), "--quiet", "--no-figures", "--resume"]) == 0
     assert victim.read_text() == "precious\n"
     capsys.readouterr()
 
@@ -73,7 +73,9 @@ def test_overwrite_removes_the_previous_runs_files_and_nothing_else(tmp_path):
     (out / "notes.txt").write_text("mine\n")
     (out / "keep").mkdir()
     assert (out / "ok_000006.vtu").exists()
-    assert main(["run", path, "--out", str(out), "--quiet", "--overwrite", "--set", "time.steps=3"]) == 0
+    assert (
+        main(["run", path, "--out", str(out), "--quiet", "--no-figures", "--overwrite", "--set", "time.steps=3"]) == 0
+    )
     assert not (out / "ok_000006.vtu").exists() and not (out / "ok_particles_000006.vtu").exists()
     assert (out / "ok_000003.vtu").exists() and (out / "notes.txt").read_text() == "mine\n" and (out / "keep").is_dir()
 
@@ -129,7 +131,7 @@ def test_compare_reruns_a_killed_run(tmp_path):
 
 
 def _resume(capsys, path, out):
-    return one_line(capsys, main(["run", path, "--out", str(out), "--quiet", "--resume"]), 2)
+    return one_line(capsys, main(["run", path, "--out", str(out), "--quiet", "--no-figures", "--resume"]), 2)
 
 
 def _damaged_checkpoints():
@@ -158,7 +160,20 @@ def _damaged_checkpoints():
 def test_a_damaged_checkpoint_is_refused_in_one_line(tmp_path_factory, capsys, damage):
     tmp = tmp_path_factory.mktemp("ck")
     path, out = finished(tmp, scene=dict(SHORT, time={"steps": 2}))
-    main(["run", path, "--out", str(out), "--quiet", "--no-figures", "--overwrite", "--set", "time.steps=1"])
+    main(
+        [
+            "run",
+            path,
+            "--out",
+            str(out),
+            "--quiet",
+            "--no-figures",
+            "--no-figures",
+            "--overwrite",
+            "--set",
+            "time.steps=1",
+        ]
+    )
     capsys.readouterr()
     target = out / FILENAME
     raw = target.read_bytes()
@@ -193,7 +208,7 @@ def test_a_damaged_checkpoint_is_refused_in_one_line(tmp_path_factory, capsys, d
         if kind not in ("meta",):
             arrays["meta"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
         np.savez(target, **arrays)
-    code = main(["run", path, "--out", str(out), "--quiet", "--resume"])
+    code = main(["run", path, "--out", str(out), "--quiet", "--no-figures", "--resume"])
     err = capsys.readouterr().err
     if damage[0] == "flip" and code == 0:
         return  # a flipped byte in a zip member's padding: the checkpoint is still the same checkpoint
@@ -353,7 +368,11 @@ def test_outputs_follow_the_umask(tmp_path):
 
 def test_an_output_folder_under_a_file_is_one_line(tmp_path, capsys):
     (tmp_path / "file").write_text("x")
-    err = one_line(capsys, main(["run", write(tmp_path, SHORT), "--out", str(tmp_path / "file" / "o"), "--quiet"]), 4)
+    err = one_line(
+        capsys,
+        main(["run", write(tmp_path, SHORT), "--out", str(tmp_path / "file" / "o"), "--quiet", "--no-figures"]),
+        4,
+    )
     assert "Not a directory" in err
 
 
@@ -375,13 +394,15 @@ def test_a_disk_that_fills_mid_run_stops_it_with_exit_4_and_resume_is_exact(tmp_
 
     monkeypatch.setattr(atomic.os, "replace", failing)
     out = tmp_path / "o"
-    err = one_line(capsys, main(["run", path, "--out", str(out), "--quiet", "--set", "time.steps=6"]), 4)
+    err = one_line(
+        capsys, main(["run", path, "--out", str(out), "--quiet", "--no-figures", "--set", "time.steps=6"]), 4
+    )
     assert "No space left" in err and "--resume" in err
     monkeypatch.setattr(atomic.os, "replace", real)
-    assert main(["run", path, "--out", str(out), "--quiet", "--resume", "--set", "time.steps=6"]) == 0
+    assert main(["run", path, "--out", str(out), "--quiet", "--no-figures", "--resume", "--set", "time.steps=6"]) == 0
     a, b = History.read_csv(reference / "history.csv"), History.read_csv(out / "history.csv")
     keep = [c for c in a.columns if not c.startswith("time_") and not c.endswith("wall_time")]
-    assert all(np.array_equal(a[c], b[c]) for c in keep)
+    assert all(np.array_equal(a[c], b[c], equal_nan=True) for c in keep)
     capsys.readouterr()
 
 

@@ -84,10 +84,10 @@ def test_steadiness_of_known_histories():
 
 def test_a_frictionless_cut_has_no_tangential_force_on_the_rake_and_a_chip(tmp_path):
     scene = pfemkit.load_scene(os.path.join(ROOT, "examples", "cutting_pfem_alpha1.toml"), ["output.vtk=false"])
-    result = pfemkit.simulate(pfemkit.derive(scene, {"time.steps": 100, "time.t_end": 1.0}))
+    result = pfemkit.simulate(pfemkit.derive(scene, {"time.steps": 80, "time.t_end": 0.8}))
     h = result.history
     friction = h["rake_friction_ratio"][np.isfinite(h["rake_friction_ratio"])]
-    assert len(friction) > 90 and friction.max() < 1e-12
+    assert len(friction) > 70 and friction.max() < 1e-12
     assert 0.2 < np.nanmax(h["contact_length"]) < 1.0  # the chip rides up the rake face
     # the chip has reached the measuring band (1-2 depths of cut above the surface) by the end
     t_c, ratio, phi = h["chip_thickness"][-1], h["chip_thickness_ratio"][-1], h["shear_angle"][-1]

@@ -26,7 +26,9 @@ POINT_FIELDS = [
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("cook")
-    code = main(["run", EXAMPLE, "--out", str(out), "--overwrite", "--quiet", "--set", "domain.divisions=[8,8]"])
+    code = main(
+        ["run", EXAMPLE, "--out", str(out), "--overwrite", "--quiet", "--no-figures", "--set", "domain.divisions=[8,8]"]
+    )
     assert code == 0
     return out
 

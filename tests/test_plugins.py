@@ -64,10 +64,12 @@ def test_installed_plugin_is_listed_with_its_distribution(installed_plugin):
 
 
 def test_scene_selects_the_plugin_and_the_run_uses_it(installed_plugin, tmp_path):
-    plain = _pfemkit(["run", SCENE, "--out", str(tmp_path / "plain"), "--quiet", *SHORT], installed_plugin)
+    plain = _pfemkit(
+        ["run", SCENE, "--out", str(tmp_path / "plain"), "--quiet", "--no-figures", *SHORT], installed_plugin
+    )
     assert plain.returncode == 0, plain.stderr
     smooth = _pfemkit(
-        ["run", SCENE, "--out", str(tmp_path / "smooth"), "--quiet", *SHORT,
+        ["run", SCENE, "--out", str(tmp_path / "smooth"), "--quiet", "--no-figures", *SHORT,
          "--set", "strategies.refine=laplacian-smoothing"],
         installed_plugin,
     )  # fmt: skip
@@ -84,7 +86,7 @@ def test_set_swaps_the_boundary_detector(tmp_path):
     runs = {}
     for name in ("alpha-2", "alpha-1"):
         out = tmp_path / name
-        done = _pfemkit(["run", SCENE, "--out", str(out), "--quiet", *SHORT, "--set", f"strategies.boundary.kind={name}",
+        done = _pfemkit(["run", SCENE, "--out", str(out), "--quiet", "--no-figures", *SHORT, "--set", f"strategies.boundary.kind={name}",
                          "--set", "strategies.boundary.alpha=0.9"])  # fmt: skip
         assert done.returncode == 0, done.stderr
         runs[name] = (
@@ -145,10 +147,14 @@ def test_a_contact_model_from_another_package_runs_a_cutting_scene(outside_conta
     """The loop needs no change for another contact model: it gives the built-in penalty's forces."""
     steps = ["--set", "time.steps=15", "--set", "time.t_end=0.15"]
     scene = os.path.join(ROOT, "examples", "cutting_pfem_alpha1.toml")
-    builtin = _pfemkit(["run", scene, "--out", str(tmp_path / "builtin"), "--quiet", *steps], outside_contact)
+    builtin = _pfemkit(
+        ["run", scene, "--out", str(tmp_path / "builtin"), "--quiet", "--no-figures", *steps], outside_contact
+    )
     assert builtin.returncode == 0, builtin.stderr
     wall = ["--set", 'strategies.contact={ kind = "wall-penalty", penalty = 10.0 }']
-    outside = _pfemkit(["run", scene, "--out", str(tmp_path / "wall"), "--quiet", *steps, *wall], outside_contact)
+    outside = _pfemkit(
+        ["run", scene, "--out", str(tmp_path / "wall"), "--quiet", "--no-figures", *steps, *wall], outside_contact
+    )
     assert outside.returncode == 0, outside.stderr
     summary = json.loads((tmp_path / "wall" / "summary.json").read_text())
     assert summary["strategies"]["contact"] == "wall-penalty (pfemkit-wall-contact)"

@@ -34,7 +34,10 @@ def test_case_converges_or_stops_cleanly(name, tmp_path):
         assert "is the floor" in result.message, result.message  # stopped by the step controller
         assert (tmp_path / "run" / "checkpoint.npz").is_file()
     h = result.history
-    assert np.all(np.isfinite(np.array(h.rows, dtype=float)))
+    from pfemkit.io.columns import MEASURED_WHEN_POSSIBLE
+
+    measured = [c for c in h.columns if c not in MEASURED_WHEN_POSSIBLE]  # those are nan where there is no chip
+    assert all(np.all(np.isfinite(h[c])) for c in measured)
     series = tmp_path / "run" / "case.pvd"
     for _, vtu in read_pvd(series) if series.exists() else []:  # none if no step completed
         mesh = meshio.read(vtu)

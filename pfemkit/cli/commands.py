@@ -22,8 +22,11 @@ def _run(args):
             raise PfemkitError(f"cannot resume: output directory {args.out} does not exist")
         saved = load_checkpoint(args.out, steps=scene.time.steps)  # refuse before the log of the earlier run is touched
         from ..io.records import resume_hash
+        from ..io.run import what_differs
 
-        if saved.step >= scene.time.steps and saved.scene_hash == resume_hash(scene):  # (else refused below)
+        if saved.scene_hash != resume_hash(scene):  # refused here, in one line, before the run's header
+            raise PfemkitError(f"cannot resume in {args.out}: {what_differs(scene, args.out)}")
+        if saved.step >= scene.time.steps:
             print(
                 f"pfemkit: the run in {args.out} has completed all {saved.step} steps: nothing to resume "
                 "(to extend it, raise time.steps and time.t_end together, keeping the step length)",

@@ -51,17 +51,26 @@ COLUMNS = {
     "augmentations": ("1", "augmented-Lagrangian rounds after the first solve"),
     "chip_thickness": (
         "mm",
-        "chip thickness normal to the rake face, 1-2 depths of cut above the surface (with a tool)",
+        "chip thickness normal to the rake face, 1-2 depths of cut above the surface (with a cutting tool)",
     ),
-    "chip_thickness_ratio": ("1", "depth of cut over chip thickness (with a tool)"),
-    "shear_angle": ("deg", "shear angle of the thin-shear-plane model from the chip ratio (with a tool)"),
-    "contact_length": ("mm", "tool-chip contact length along the rake face (with a tool)"),
-    "rake_friction_ratio": ("1", "sum |f_t| / sum |f_n| of the contact forces on the rake face (with a tool)"),
+    "chip_thickness_ratio": ("1", "depth of cut over chip thickness (with a cutting tool)"),
+    "shear_angle": ("deg", "shear angle of the thin-shear-plane model from the chip ratio (with a cutting tool)"),
+    "contact_length": ("mm", "tool-chip contact length along the rake face (with a cutting tool)"),
+    "rake_friction_ratio": ("1", "sum |f_t| / sum |f_n| of the contact forces on the rake face (with a cutting tool)"),
     **{f"time_{p}": ("s", f"wall time: {_PHASES[p]}") for p in STEP_PHASES},
     "step_wall_time": ("s", "wall time of the step"),
     "wall_time": ("s", "wall time since the run started (resumed parts included)"),
 }
 """``column -> (unit, description)`` for the fixed columns."""
+
+MEASURED_WHEN_POSSIBLE = (
+    "chip_thickness",
+    "chip_thickness_ratio",
+    "shear_angle",
+    "contact_length",
+    "rake_friction_ratio",
+)
+"""Columns that are ``nan`` in a step where there is nothing to measure (no chip yet, no contact on the rake face)."""
 
 FAMILIES = (
     (re.compile(r"reaction_(.+)_([xy])"), "N/mm", "force boundary {0} exerts on the workpiece, {1}"),

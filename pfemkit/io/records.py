@@ -45,8 +45,8 @@ def history_row(
         "max_penetration": outcome.contact.penetration,
         "augmentations": outcome.augmentations,
     }
-    if scene.tool is not None:
-        row.update(_chip_columns(scene, particles, mesh, outcome))
+    if scene.tool is not None and scene.tool.rake_angle is not None and scene.tool.depth_of_cut is not None:
+        row.update(_chip_columns(scene, particles, mesh, outcome))  # a cutting tool, not a punch
     for phase in STEP_PHASES:
         row[f"time_{phase}"] = float(times.get(phase, 0.0))
     row["step_wall_time"] = row["wall_time"] = 0.0

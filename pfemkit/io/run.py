@@ -76,7 +76,7 @@ class RunOutput:
         if self.resume:
             saved = load_checkpoint(out, steps=scene.time.steps)
             if saved.scene_hash != self._resume_hash:
-                raise PfemkitError(f"cannot resume in {out}: {self._what_differs()}")
+                raise PfemkitError(f"cannot resume in {out}: {what_differs(scene, out)}")
             self._log.enter_context(run_log(out, append=True))
             initial = RunState(saved.particles, saved.triangles, saved.stress)
             self.history.columns, self.history.rows = saved.history.columns, saved.history.rows
@@ -142,26 +142,6 @@ class RunOutput:
         self.status, self.message = "stopped", message
         log.error(message)
 
-    def _what_differs(self) -> str:
-        """Which keys of the scene differ from the earlier run's (its ``scene.json``), for the refusal."""
-        from .inputs import MAX_SCENE_BYTES, InputError, read_text
-
-        try:
-            before = json.loads(read_text(os.path.join(self.out, "scene.json"), "scene record", 16 * MAX_SCENE_BYTES))
-        except (InputError, ValueError, RecursionError):
-            before = None
-        if not isinstance(before, dict):
-            return "the scene differs from the checkpoint's beyond [solver] and [output]"
-        keep = lambda d: {k: v for k, v in d.items() if k not in ("solver", "output")}  # noqa: E731
-        keys = differing_keys(keep(before), keep(self.scene.source))
-        if not keys:  # the same input: another pfemkit version wrote the checkpoint
-            return "the checkpoint was written by another pfemkit version"
-        shown = ", ".join(keys[:8]) + (f" and {len(keys) - 8} more" if len(keys) > 8 else "")
-        allowed = "[solver] and [output] may change"
-        if extendable(self.scene):
-            allowed += ", and time.steps with time.t_end if the step length stays the same"
-        return f"the scene differs from the earlier run's in {shown} (only {allowed})"
-
     def _summary(self) -> None:
         s = self.state
         write_summary(
@@ -200,3 +180,24 @@ class RunOutput:
         finally:
             self._log.close()
         return False
+
+
+def what_differs(scene, out) -> str:
+    """Which keys of ``scene`` differ from the earlier run's in ``out`` (its ``scene.json``), for a refused resume."""
+    from .inputs import MAX_SCENE_BYTES, InputError, read_text
+
+    try:
+        before = json.loads(read_text(os.path.join(out, "scene.json"), "scene record", 16 * MAX_SCENE_BYTES))
+    except (InputError, ValueError, RecursionError):
+        before = None
+    if not isinstance(before, dict):
+        return "the scene differs from the checkpoint's beyond [solver] and [output]"
+    keep = lambda d: {k: v for k, v in d.items() if k not in ("solver", "output")}  # noqa: E731
+    keys = differing_keys(keep(before), keep(scene.source))
+    if not keys:  # the same input: another pfemkit version wrote the checkpoint
+        return "the checkpoint was written by another pfemkit version"
+    shown = ", ".join(keys[:8]) + (f" and {len(keys) - 8} more" if len(keys) > 8 else "")
+    allowed = "[solver] and [output] may change"
+    if extendable(scene):
+        allowed += ", and time.steps with time.t_end if the step length stays the same"
+    return f"the scene differs from the earlier run's in {shown} (only {allowed})"
