@@ -21,7 +21,7 @@ import pfemkit
 from pfemkit.cli import main
 from pfemkit.io.checkpoint import FILENAME
 from pfemkit.io.history import History
-from pfemkit.studies.runs import finished_run
+from pfemkit.io.results import finished_run
 
 SHORT = dict(GOOD, time={"steps": 4})
 

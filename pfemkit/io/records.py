@@ -162,7 +162,7 @@ def summary_header(scene) -> dict:
         "formulation": scene.formulation.name,
         "steps_requested": scene.time.steps,
         "strategies": dict(scene.strategy_names),
-        # every part with its options: what a reader of the run asks (pfemkit.studies.runs)
+        # every part with its options: what a reader of the run asks (pfemkit.io.results)
         "parts": {
             key: {"name": spec.name, "distribution": spec.distribution, "options": spec.options}
             for key, spec in {"material": scene.material, "formulation": scene.formulation, **scene.strategies}.items()

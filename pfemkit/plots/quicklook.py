@@ -49,7 +49,7 @@ def quick_look(directory, *, step=None, field=DEFAULT_FIELD, out=None):
     VTK files; ``KeyError`` naming the available ones otherwise), ``out``
     the folder (default ``directory/figures``).
     """
-    from ..studies.runs import RunRecord
+    from ..io.results import RunRecord
 
     plt = pyplot()
     run = RunRecord.read(directory)

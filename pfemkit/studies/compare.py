@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..io.results import RunRecord, finished_run
 from .defects import poor_element_share, roughness
-from .runs import RunRecord, finished_run
 
 log = logging.getLogger(__name__)
 
@@ -34,7 +34,7 @@ def variant_of(strategies):
     """``("A-PFEM" | "PFEM" | "FEM", boundary detector name)`` of a run's strategies.
 
     ``strategies`` maps strategy keys to :class:`~pfemkit.plugins.PartSpec`
-    (a scene's ``strategies``, or :attr:`RunRecord.parts`).
+    (a scene's ``strategies``, or :func:`recorded_parts` of a run).
 
     A run with one of pfemkit's extensions of the paper (the refiner's
     ``at_tool``, the alpha shape's ``fill_cavities``) is ``"A-PFEM, extended"``
@@ -47,6 +47,18 @@ def variant_of(strategies):
     if (refine is not None and refine.option("at_tool")) or boundary.option("fill_cavities"):
         variant += ", extended"
     return variant, boundary.name
+
+
+def recorded_parts(run):
+    """``{strategy key: PartSpec}`` of the strategies a finished run used, from its ``summary.json``."""
+    from ..plugins import PartSpec
+
+    recorded = run.summary.get("parts", {})
+    return {
+        key: PartSpec(key, d["name"], d.get("options", {}), key, d.get("distribution", ""))
+        for key, d in recorded.items()
+        if key not in ("material", "formulation")
+    }
 
 
 def steady_window(history, share=0.5):
@@ -85,7 +97,7 @@ def metrics(run):
     tool = run.tool_outline()
     window = steady_window(h)
     steady = (h["time"] >= window.start) & (h["time"] <= window.end)
-    variant, boundary = variant_of(run.parts)
+    variant, boundary = variant_of(recorded_parts(run))
     holes = np.asarray(h["spurious_holes"], dtype=int)  # every step's end mesh, as the driver counted them
     volume0 = float(h["volume"][0])
     return {

@@ -96,10 +96,10 @@ def run_member(source, directory, rerun=False):
     Executed on a Dask worker: it only takes and returns plain data.
     """
     from ..io.records import scene_hash
+    from ..io.results import RunRecord, finished_run
     from ..loop import simulate
     from ..scene import load_scene
     from .compare import steady_window
-    from .runs import RunRecord, finished_run
 
     row = {"directory": directory, "converged": False, "message": "", "reused": False}
     try:

@@ -6,9 +6,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..io.history import History
-from ..io.vtk import read_pvd
 from ..mesh.generate import read_mesh
+from .history import History
+from .vtk import read_pvd
 
 
 def finished_run(directory: str, scene_hash: str) -> bool:
@@ -20,7 +20,7 @@ def finished_run(directory: str, scene_hash: str) -> bool:
     running, was killed, interrupted or aborted, or was written by a pfemkit
     that did not record these, is not.
     """
-    from ..io.records import FINISHED
+    from .records import FINISHED
 
     try:
         with open(os.path.join(directory, "summary.json"), encoding="utf-8") as fh:
@@ -48,7 +48,7 @@ class Frame:
 
 @dataclass(frozen=True)
 class RunRecord:
-    """``history.csv``, ``summary.json`` and the VTK series of one run (what it used: :attr:`parts`)."""
+    """``history.csv``, ``summary.json`` and the VTK series of one run."""
 
     directory: str
     history: History
@@ -64,18 +64,6 @@ class RunRecord:
         if not os.path.isfile(os.path.join(directory, "history.csv")):
             raise PfemkitError(f"the run in {directory} completed no step: {summary.get('message', '')}")
         return cls(directory, History.read_csv(os.path.join(directory, "history.csv")), summary)
-
-    @property
-    def parts(self):
-        """``{strategy key: PartSpec}`` of the strategies the run used, from its summary."""
-        from ..plugins import PartSpec
-
-        recorded = self.summary.get("parts", {})
-        return {
-            key: PartSpec(key, d["name"], d.get("options", {}), key, d.get("distribution", ""))
-            for key, d in recorded.items()
-            if key not in ("material", "formulation")
-        }
 
     @property
     def name(self):
