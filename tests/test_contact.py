@@ -37,6 +37,11 @@ def test_contact_tangent_matches_finite_differences(friction):
     if friction:
         # sliding far beyond the regularisation: Coulomb, opposing the slip
         assert f[0] == pytest.approx(-friction * f[1], rel=1e-3)
+    # the step's report: the force on each particle, the tool's as their opposite sum
+    report = step.finish(x)
+    np.testing.assert_array_equal(report.particle_forces, f.reshape(-1, 2))
+    np.testing.assert_array_equal(report.tool_force, -f.reshape(-1, 2).sum(axis=0))
+    assert report.n_active == 3
 
 
 def _block(top_condition, tool=None, contact=None):

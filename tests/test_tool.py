@@ -63,6 +63,8 @@ def test_signed_distance_and_normal():
     assert near.normal[1] == pytest.approx([0.0, 1.0])
     assert near.normal[2] == pytest.approx([0.6, 0.8])  # from the corner
     assert near.normal[3] == pytest.approx([-1.0, 0.0])
+    # the segment of the closest point: i runs from vertex i to i + 1; the corner (1, 1) ends segment 1
+    np.testing.assert_array_equal(near.segment, [2, 2, 1, 3])
     assert square.pushed_out(np.array([[0.5, 0.9]]))[0] == pytest.approx([0.5, 1.0])
 
 
@@ -78,6 +80,18 @@ def test_bad_elements_two_nodes_on_the_tool_and_centroid_inside():
     )
     bad = square.overlapping_elements(pts, tris, tolerance=1e-3)
     assert bad.tolist() == [True, False, False]
+
+
+@pytest.mark.parametrize("rake", [10.0, -20.0, 30.0])
+def test_rake_face_is_the_face_the_chip_slides_up(rake):
+    tool = _tool(rake_angle=rake)
+    k, base, up = tool.rake_face
+    assert k == 0 and base == pytest.approx(tool.vertices[1]) and np.linalg.norm(up) == pytest.approx(1.0)
+    assert math.degrees(math.atan2(up[0], up[1])) == pytest.approx(rake, abs=1e-9)
+    # a point just off the middle of the rake face, on the chip's side, is closest to it
+    mid = base + 1.0 * up + 1e-3 * np.array([-up[1], up[0]])
+    near = tool.closest(mid[None])
+    assert near.segment[0] == k and near.signed_distance[0] == pytest.approx(1e-3)
 
 
 def test_wedge_must_be_positive():
