@@ -31,10 +31,14 @@ h = result.history
 print(f"{len(h)} steps in {result.wall_time:.1f} s; last cutting force {h['tool_force_x'][-1]:.1f} N/mm")
 
 # %%
-# The forces on the tool against the length of cut, and the chip at the end,
-# coloured by the equivalent plastic strain.
-paths = pfemkit.quick_look(out)
-for path in paths[:2]:
-    fig, ax = plt.subplots(figsize=(7, 4.6))
-    ax.imshow(mpimg.imread(path))
-    ax.set_axis_off()
+# The forces on the tool against the length of cut (``figures/forces.png`` of the run).
+forces, mesh, volume = pfemkit.quick_look(out)
+fig, ax = plt.subplots(figsize=(8, 5))
+ax.imshow(mpimg.imread(forces))
+ax.set_axis_off()
+
+# %%
+# The chip at the end, coloured by the equivalent plastic strain (``figures/mesh.png``).
+fig, ax = plt.subplots(figsize=(8, 6))
+ax.imshow(mpimg.imread(mesh))
+ax.set_axis_off()
