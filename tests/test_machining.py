@@ -123,3 +123,41 @@ def test_a_long_perfectly_plastic_cut_is_steady_and_near_merchant(tmp_path):
     k = 450.0 / math.sqrt(3.0)
     merchant = k * 0.45 * math.cos(g) / (math.sin(math.radians(phi)) * math.cos(math.radians(phi) - g))
     assert 1.0 < fc[last].mean() / merchant < 1.2
+
+
+def test_coulomb_friction_on_the_rake_face_of_a_cut(tmp_path):
+    """mu = 0.3: the chip slides, |f_t| <= mu |f_n| at every particle, and F_t / F_c follows Merchant's tan(beta - g).
+
+    Measured on this code (50 steps): every rake-face particle at 0.29 to 0.30 mu, F_t / F_c
+    2.5 % below tan(atan(mu) - g) on average: the particles on the rounded edge, whose
+    normals turn toward the flank, carry less thrust than the rake face's resultant.
+    """
+    import meshio
+
+    from pfemkit.io.vtk import read_pvd
+
+    mu = 0.3
+    scene = pfemkit.load_scene(
+        os.path.join(ROOT, "examples", "cutting_pfem_alpha1.toml"),
+        ["time.steps=50", "time.t_end=0.5", f"strategies.contact.friction={mu}", "output.every=10"],
+    )
+    result = pfemkit.simulate(scene, out=tmp_path)
+    h = result.history
+    ratio = h["rake_friction_ratio"]
+    assert np.nanmax(ratio) <= mu * (1.0 + 1e-9)
+    late = h["time"] > 0.3
+    assert np.nanmin(ratio[late]) > 0.9 * mu  # sliding, not sticking
+    k, _, up = TOOL.rake_face
+    normal = np.array([-up[1], up[0]])
+    checked = 0
+    for _, path in read_pvd(tmp_path / f"{scene.name}_particles.pvd")[1:]:
+        frame = meshio.read(path)
+        x, f = frame.points[:, :2], frame.point_data["contact_force"][:, :2]
+        pressing = np.flatnonzero(np.any(f != 0.0, axis=1))
+        on_rake = pressing[TOOL.closest(x[pressing]).segment == k]
+        assert np.all(np.abs(f[on_rake] @ up) <= mu * np.abs(f[on_rake] @ normal) * (1.0 + 1e-9))
+        checked += len(on_rake)
+    assert checked >= 10
+    merchant = math.tan(math.atan(mu) - math.radians(10.0))
+    measured = float(np.mean(h["tool_force_y"][late] / h["tool_force_x"][late]))
+    assert 0.93 < measured / merchant < 1.0
