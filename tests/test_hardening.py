@@ -303,7 +303,12 @@ def test_bench_refuses_a_json_path_in_a_missing_folder_before_it_runs(tmp_path, 
 
 @pytest.mark.parametrize(
     "extra",
-    [["--workers", "-3"], ["--workers", "0"], ["--scheduler", "not an address"], ["--scheduler", "tcp://127.0.0.1:9"]],
+    [
+        ["--workers", "-3"],
+        ["--workers", "0"],
+        ["--scheduler", "not an address"],
+        pytest.param(["--scheduler", "tcp://127.0.0.1:9"], marks=pytest.mark.slow),  # waits for the connection
+    ],
 )
 def test_study_refuses_bad_workers_and_schedulers_in_seconds(tmp_path, capsys, extra):
     pytest.importorskip("distributed")
