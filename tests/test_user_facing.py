@@ -174,6 +174,8 @@ def test_derive_makes_a_new_validated_scene():
     assert base.strategies["boundary"].name == "alpha-1" and base.source["boundary"][0]["velocity"] == [1.0, 0.0]
     with pytest.raises(pfemkit.SceneError, match="did you mean 'yield_stress'"):
         pfemkit.derive(base, {"material.yeild_stress": 400.0})
+    with pytest.raises(pfemkit.SceneError, match=r"scene key 'a\.\.b': is not a key path"):
+        pfemkit.derive(base, {"a..b": 1.0})
 
 
 def test_compare_from_python_returns_its_table_and_figures(tmp_path):

@@ -75,7 +75,7 @@ def _key_parts(key):
             piece = index[:-1]
         parts.append(piece)
     if any(not p for p in parts):
-        raise SceneError("--set", f"{key!r} is not a key path like material.nu or boundary[0].traction")
+        raise SceneError(key, "is not a key path like material.nu or boundary[0].traction")
     return parts
 
 
