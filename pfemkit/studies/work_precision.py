@@ -246,7 +246,13 @@ def write_study(rows, ref, out, key):
     from ..plots.backend import pyplot
 
     plt = pyplot()
-    plain = FuncFormatter(lambda v, _: f"{v:g}")  # 2, 5, 20 on log axes, not 2x10^0
+    def plain(v, _):  # 1, 2, 5, 10, 20 ... on log axes, not 2x10^0, and no crowd of labels between
+        if v <= 0:
+            return ""
+        lead = round(v / 10 ** np.floor(np.log10(v)), 6)
+        return f"{v:g}" if lead in (1.0, 2.0, 5.0) else ""
+
+    plain = FuncFormatter(plain)
     fig, axes = plt.subplots(1, 2, figsize=(10.5, 4.0))
     for ax, err, label in zip(axes, ("force_error", "sigma_error"), ("cutting force", "σxx at the sample points")):
         for variant in sorted({r["variant"] for r in rows}):
