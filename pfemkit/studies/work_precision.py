@@ -246,6 +246,7 @@ def write_study(rows, ref, out, key):
     from ..plots.backend import pyplot
 
     plt = pyplot()
+
     def plain(v, _):  # 1, 2, 5, 10, 20 ... on log axes, not 2x10^0, and no crowd of labels between
         if v <= 0:
             return ""
