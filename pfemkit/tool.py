@@ -172,6 +172,32 @@ class RigidTool:
         """Diagonal of the tool's bounding box."""
         return float(np.linalg.norm(np.ptp(self.vertices, axis=0)))
 
+    def area_inside(self, points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+        """The area of each triangle that lies inside the tool ``(M,)``: the triangle clipped by the outline.
+
+        Sutherland-Hodgman: the tool is convex, so clipping by the half-plane
+        of each of its faces in turn leaves the intersection.
+        """
+        out = np.zeros(len(triangles))
+        for i, tri in enumerate(np.asarray(triangles, dtype=np.int64)):
+            poly = [np.asarray(points[j], dtype=float) for j in tri]
+            for a, n in zip(self._a, self._normal):
+                clipped = []
+                for k, p in enumerate(poly):
+                    q = poly[(k + 1) % len(poly)]
+                    sp, sq = float((p - a) @ n), float((q - a) @ n)  # < 0: inside this face's half-plane
+                    if sp <= 0.0:
+                        clipped.append(p)
+                    if (sp < 0.0) != (sq < 0.0) and sp != sq:
+                        clipped.append(p + (q - p) * (sp / (sp - sq)))
+                poly = clipped
+                if len(poly) < 3:
+                    break
+            if len(poly) >= 3:
+                v = np.array(poly)
+                out[i] = 0.5 * abs(float(np.dot(v[:, 0], np.roll(v[:, 1], -1)) - np.dot(v[:, 1], np.roll(v[:, 0], -1))))
+        return out
+
     def intruded_elements(self, points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
         """Mask of the triangles that a vertex of the tool's outline lies strictly inside.
 

@@ -94,6 +94,28 @@ def test_rake_face_is_the_face_the_chip_slides_up(rake):
     assert near.segment[0] == k and near.signed_distance[0] == pytest.approx(1e-3)
 
 
+def test_area_inside_is_the_clipped_triangle():
+    square = _unit_square()
+    points = np.array(
+        [[0.5, 0.5], [1.5, 0.5], [0.5, 1.5], [2.0, 2.0], [3.0, 2.0], [2.0, 3.0], [0.2, 0.2], [0.8, 0.2], [0.2, 0.8]]
+    )
+    # a corner over the square's: the part in x, y <= 1 is the square [0.5, 1]^2 (x + y <= 2 holds there)
+    # a triangle outside; one inside
+    inside = square.area_inside(points, np.array([[0, 1, 2], [3, 4, 5], [6, 7, 8]]))
+    np.testing.assert_allclose(inside, [0.25, 0.0, 0.18], rtol=1e-12, atol=1e-15)
+    # across the rake face of a cutting tool: a triangle with one side along the face and its apex
+    # inside at depth d covers a triangle of the same apex angle: area (d / D)^2 of the whole
+    tool = _tool()
+    k, base, up = tool.rake_face
+    normal = np.array([-up[1], up[0]])  # out of the face
+    D, d = 0.2, 0.05
+    a, b = base + 0.5 * up + (D - d) * normal, base + 1.0 * up + (D - d) * normal
+    apex = base + 0.75 * up - d * normal
+    tri = np.array([a, b, apex])
+    whole = 0.5 * 0.5 * D
+    assert tool.area_inside(tri, np.array([[0, 1, 2]]))[0] == pytest.approx(whole * (d / D) ** 2, rel=1e-12)
+
+
 def test_wedge_must_be_positive():
     with pytest.raises(ValueError, match="wedge"):
         _tool(rake_angle=60.0, clearance_angle=30.0)

@@ -12,11 +12,15 @@ from .columns import unit_of
 
 
 def history_row(
-    scene, step, t, dt, particles, mesh, outcome, cutbacks, quality, n_inserted, n_relocated, times, holes=0
-):
+    scene, step, t, dt, particles, mesh, outcome, cutbacks, quality, n_inserted, n_relocated, times, holes=0,
+    area_before=float("nan"),
+):  # fmt: skip
     """One ``history.csv`` row (the wall-time columns are filled in by the caller).
 
-    ``quality`` is the mesh's smallest angle, ``holes`` its spurious holes.
+    ``quality`` is the mesh's smallest angle, ``holes`` its spurious holes,
+    ``area_before`` the area of the previous step's mesh at the step's start
+    (the account of the area: ``volume - area_before = area_remeshed -
+    area_dropped - area_detached + area_solve``).
     """
     # free: particles of the step's cloud (before refinement) that no element of its mesh uses
     n_free = len(particles) - n_inserted - len(np.unique(mesh.triangles))
@@ -27,6 +31,7 @@ def history_row(
         "n_particles": len(particles),
         "n_elements": len(mesh.triangles),
         "volume": float(np.sum(outcome.areas)),
+        **_area_account(mesh, float(np.sum(outcome.areas)), area_before),
         "newton_iterations": outcome.iterations,
         "newton_failed": outcome.failed_iterations,
         "cutbacks": cutbacks,
@@ -58,6 +63,21 @@ def history_row(
         row[f"probe_{probe.name}_ux"] = float(ux)
         row[f"probe_{probe.name}_uy"] = float(uy)
     return row
+
+
+def _area_account(mesh, volume, area_before):
+    """Where the step's change of area comes from: the remesh, the elements taken out, the solve."""
+    meshed = mesh.area_meshed
+    if not np.isfinite(meshed):  # no remeshing (a plain updated-Lagrangian run): the previous mesh is the step's
+        meshed = area_before
+    kept = meshed - mesh.area_dropped - mesh.area_detached
+    return {
+        "area_remeshed": meshed - area_before,
+        "area_dropped": mesh.area_dropped,
+        "area_dropped_in_tool": mesh.area_dropped_in_tool,
+        "area_detached": mesh.area_detached,
+        "area_solve": volume - kept,
+    }
 
 
 def _chip_columns(scene, particles, mesh, outcome):

@@ -29,6 +29,7 @@ from ..io.history import History
 from ..io.records import history_row
 from ..io.run import RunOutput, RunState
 from ..mesh.quality import HOLE_MIN_AREA, min_angle, spurious_holes
+from ..mesh.topology import triangle_areas
 from ..particles import Particles
 from ..scene import Scene, load_scene
 from .mesh_step import build_mesh
@@ -80,6 +81,8 @@ def simulate(scene, out=None, *, overwrite: bool = False, resume: bool = False, 
             t0, t1 = scene.time.time_of(step - 1), scene.time.time_of(step)
             step_start = clock.perf_counter()
             particles = state.particles
+            # the previous step's mesh at the particles' positions: the area this step starts from
+            area_before = float(triangle_areas(particles.x, state.triangles).sum())
             try:
                 mesh = build_mesh(parts, particles)  # 1-3
                 outcome, cutbacks = advance(solve, particles, mesh.triangles, t0, t1, scene.solver)  # 4-6
@@ -100,7 +103,7 @@ def simulate(scene, out=None, *, overwrite: bool = False, resume: bool = False, 
             times = {**mesh.times, **outcome.times, "refine": refinement.seconds, "output": t_output}
             row = history_row(
                 scene, step, t1, float(f"{t1 - t0:.12g}"), refined, mesh, outcome, cutbacks, quality,
-                refinement.n_inserted, refinement.n_relocated, times, holes=holes,
+                refinement.n_inserted, refinement.n_relocated, times, holes=holes, area_before=area_before,
             )  # fmt: skip
             run.record(step, state, row, step_start)
             if progress:

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import PfemkitError, StepFailed
+from ..mesh.topology import triangle_areas
 from ..particles import Particles
 from ..timing import probe_points
 from .parts import Parts
@@ -24,6 +25,10 @@ class RemeshResult:
     n_dropped: int = 0  # bad elements at the tool (paper §2.2)
     n_detached: int = 0  # elements of pieces with no prescribed particle
     times: dict = field(default_factory=dict)
+    area_meshed: float = float("nan")  # of the remesh, before the bad and detached elements are taken out
+    area_dropped: float = 0.0  # of the bad elements at the tool
+    area_detached: float = 0.0  # of the detached pieces' elements
+    area_dropped_in_tool: float = 0.0  # the part of the bad elements inside the tool (no material)
 
 
 def build_mesh(parts: Parts, particles: Particles) -> RemeshResult:
@@ -43,16 +48,21 @@ def build_mesh(parts: Parts, particles: Particles) -> RemeshResult:
     if len(triangles) and (triangles.min() < 0 or triangles.max() >= len(particles)):
         label = parts.scene.strategies["remesh"].label
         raise PfemkitError(f"remesher {label} returned node indices outside the particle cloud")
-    n_dropped = 0
+    n_dropped, area_dropped, in_tool = 0, 0.0, 0.0
+    area_meshed = float(triangle_areas(x, triangles).sum()) if len(triangles) else 0.0
     if parts.tool is not None and len(triangles):
         bad = parts.tool.overlapping_elements(x, triangles, parts.on_tool_tolerance)
         n_dropped = int(bad.sum())
+        area_dropped = float(triangle_areas(x, triangles[bad]).sum()) if n_dropped else 0.0
+        in_tool = float(parts.tool.area_inside(x, triangles[bad]).sum()) if n_dropped else 0.0
         triangles = triangles[~bad]
-    triangles, n_detached = anchored(parts, triangles, len(particles))
+    kept, n_detached = anchored(parts, triangles, len(particles))
+    area_detached = area_meshed - area_dropped - float(triangle_areas(x, kept).sum()) if n_detached else 0.0
     t2 = clock.perf_counter()
-    if len(triangles) == 0:
+    if len(kept) == 0:
         raise StepFailed("the boundary detection left no element")
-    return RemeshResult(triangles, n_dropped, n_detached, {"detect": t1 - t0, "remesh": t2 - t1})
+    times = {"detect": t1 - t0, "remesh": t2 - t1}
+    return RemeshResult(kept, n_dropped, n_detached, times, area_meshed, area_dropped, area_detached, in_tool)
 
 
 def anchored(parts: Parts, triangles: np.ndarray, n: int) -> tuple[np.ndarray, int]:
