@@ -22,7 +22,9 @@ top surface; ``g`` is the rake angle.
   contact must give 0; Coulomb friction ``mu`` at most ``mu``.
 * :func:`steadiness`: whether a history has reached a steady value: the
   means over the last two windows of equal length of cut differ by less
-  than a tolerance (1 % by default).
+  than a tolerance (1 % by default); :func:`steady_cut` applies it to the
+  cutting force over the last half of the cut after first contact, split
+  into two quarters (what ``summary.json`` and ``compare`` report).
 """
 
 from __future__ import annotations
@@ -136,3 +138,36 @@ def steadiness(travel, values, *, window, tolerance=0.01) -> Steadiness:
     mean, previous = float(v[last].mean()), float(v[before].mean())
     change = (mean - previous) / abs(previous) if previous != 0 else NAN
     return Steadiness(mean, change, (end - window, end), bool(np.isfinite(change) and abs(change) < tolerance))
+
+
+def cutting_speed(source: dict) -> float | None:
+    """``|v|`` of the first boundary of a scene (its validated input) driven at a constant velocity, or ``None``.
+
+    ``None`` also when the scene's load amplitude is given (it may scale the
+    velocity boundaries that have no amplitude of their own).
+    """
+    try:
+        if "amplitude" in source.get("time", {}):
+            return None
+        for b in source.get("boundary", []):
+            if "velocity" in b and "amplitude" not in b:
+                v = np.asarray(b["velocity"], dtype=float)
+                speed = float(np.linalg.norm(v))
+                return speed if np.isfinite(speed) and speed > 0 else None
+    except (TypeError, ValueError, AttributeError):
+        return None
+    return None
+
+
+def steady_cut(time, force, speed, *, tolerance=0.01) -> Steadiness:
+    """:func:`steadiness` of ``force`` over the last half of the cut after first contact, in two quarters.
+
+    First contact: the first step whose force exceeds 1 % of the largest.
+    ``speed`` turns time into length of cut (mm).
+    """
+    t, f = np.asarray(time, dtype=float), np.asarray(force, dtype=float)
+    if len(t) == 0 or not np.any(f > 0):
+        return Steadiness(NAN, NAN, (NAN, NAN), False)
+    contact = float(t[np.argmax(f > 0.01 * f.max())])
+    quarter = speed * (float(t[-1]) - contact) / 4.0
+    return steadiness(speed * t, f, window=quarter, tolerance=tolerance)

@@ -82,6 +82,19 @@ def test_steadiness_of_known_histories():
     assert not machining.steadiness(x[:60], rise[:60], window=0.5).steady  # shorter than two windows
 
 
+def test_steady_cut_windows_follow_first_contact():
+    t = np.linspace(0.01, 2.0, 200)
+    force = np.where(t < 0.4, 0.0, 300.0)  # contact from t = 0.4: the cut after it is 1.6, a quarter 0.4
+    state = machining.steady_cut(t, force, 2.0)  # at 2 mm/s: windows of 0.8 mm
+    assert state.steady and state.mean == 300.0 and state.change == 0.0
+    assert state.window == pytest.approx((3.2, 4.0))
+    rising = np.where(t < 0.4, 0.0, 300.0 + 50.0 * t)
+    assert not machining.steady_cut(t, rising, 2.0).steady
+    assert machining.cutting_speed({"boundary": [{"velocity": [3.0, 4.0]}]}) == 5.0
+    assert machining.cutting_speed({"boundary": [{"velocity": [1.0, 0.0], "amplitude": [[0, 0], [1, 1]]}]}) is None
+    assert machining.cutting_speed({"time": {"amplitude": [[0, 1], [1, 1]]}, "boundary": [{"velocity": [1, 0]}]}) is None
+
+
 def test_a_frictionless_cut_has_no_tangential_force_on_the_rake_and_a_chip(tmp_path):
     scene = pfemkit.load_scene(os.path.join(ROOT, "examples", "cutting_pfem_alpha1.toml"), ["output.vtk=false"])
     result = pfemkit.simulate(pfemkit.derive(scene, {"time.steps": 80, "time.t_end": 0.8}))

@@ -45,6 +45,9 @@ def test_every_history_column_has_a_unit_and_the_summary_and_docs_say_it(cli_run
     assert summary["units"]["tool_force_x"] == "N/mm" and summary["units"]["time_linear_solve"] == "s"
     assert summary["units"]["reaction_base_x"] == "N/mm" and summary["units"]["volume"] == "mm^2"
     assert all(unit_of(c) for c in columns)
+    # the steady state of the cutting force, for a cut at the scene's speed (1 mm/s)
+    assert summary["cutting_speed"] == 1.0 and set(summary["cutting_force"]) >= {"mean", "steady", "window_mm"}
+    assert summary["cutting_force"]["steady"] in (True, False) and summary["cutting_force"]["window_mm"][1] == 0.04
     # the six columns the review found undocumented, and every fixed one, are in docs/output.md
     with open(os.path.join(ROOT, "docs", "output.md"), encoding="utf-8") as fh:
         page = fh.read()

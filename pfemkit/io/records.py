@@ -65,6 +65,21 @@ def history_row(
     return row
 
 
+def _steady_state(history, speed) -> dict:
+    """The mean cutting force over the last quarter of the cut after contact, and whether it is steady."""
+    from ..machining import steady_cut
+
+    state = steady_cut(history["time"], history["tool_force_x"], speed)
+    finite = lambda v: float(f"{v:.12g}") if np.isfinite(v) else None  # noqa: E731  (JSON has no nan)
+    return {
+        "mean": finite(state.mean),
+        "change_percent": finite(100.0 * state.change),
+        "window_mm": [finite(state.window[0]), finite(state.window[1])],
+        "steady": state.steady,
+        "rule": "mean over the last quarter of the cut after first contact against the quarter before: steady if < 1 %",
+    }
+
+
 def _area_account(mesh, volume, area_before):
     """Where the step's change of area comes from: the remesh, the elements taken out, the solve."""
     meshed = mesh.area_meshed
@@ -173,6 +188,7 @@ def iteration_statistics(per_step) -> dict:
 def summary_header(scene) -> dict:
     """The fields of ``summary.json`` that do not change during a run (computed once per run)."""
     from ..fem.linear import solver_name
+    from ..machining import cutting_speed
 
     return {
         "scene": scene.name,
@@ -188,6 +204,7 @@ def summary_header(scene) -> dict:
             for key, spec in {"material": scene.material, "formulation": scene.formulation, **scene.strategies}.items()
         },
         "linear_solver": solver_name(scene.solver.linear),
+        "cutting_speed": cutting_speed(scene.source) if scene.tool is not None else None,
     }
 
 
@@ -214,4 +231,7 @@ def write_summary(out, header, history, particles, triangles, status, message, w
         summary["newton_iterations"] = iteration_statistics(
             history["newton_iterations"] + history["newton_failed"] if len(history) else []
         )
+        speed = header.get("cutting_speed")
+        if speed and len(history) and "tool_force_x" in history.columns:
+            summary["cutting_force"] = _steady_state(history, speed)
     write_text(os.path.join(out, "summary.json"), json.dumps(summary, indent=2) + "\n")

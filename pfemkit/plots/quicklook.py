@@ -24,21 +24,20 @@ DEFAULT_FIELD = "eq_plastic_strain"
 def travel(directory, history):
     """``(values, label)``: the driven boundary's travel (the length of cut) per step, else the time.
 
-    The travel is ``|v| t`` for the first boundary with a constant velocity
-    and a constant load amplitude; any other set-up plots against time.
+    The travel is ``|v| t`` (:func:`pfemkit.machining.cutting_speed`); any
+    other set-up plots against time.
     """
+    from ..machining import cutting_speed
+
     t = history["time"]
     try:
         with open(os.path.join(directory, "scene.json"), encoding="utf-8") as fh:
-            scene = json.load(fh)
-        amplitude = scene.get("time", {}).get("amplitude", 1.0)
-        velocities = [b["velocity"] for b in scene.get("boundary", []) if "velocity" in b]
-        v = np.asarray(velocities[0], dtype=float) if velocities else None
-    except (OSError, ValueError, TypeError, KeyError):
-        v, amplitude = None, None
-    if v is None or amplitude not in (1, 1.0) or not np.all(np.isfinite(v)) or not np.any(v):
+            speed = cutting_speed(json.load(fh))
+    except (OSError, ValueError):
+        speed = None
+    if speed is None:
         return t, "time [s]"
-    return np.linalg.norm(v) * t, "length of cut (workpiece travel) [mm]"
+    return speed * t, "length of cut (workpiece travel) [mm]"
 
 
 def quick_look(directory, *, step=None, field=DEFAULT_FIELD, out=None):

@@ -130,21 +130,16 @@ def metrics(run):
 def _steady_and_chip(run, window, steady):
     """Whether F_c is steady and the chip's means over the steady window.
 
-    Steady: :func:`pfemkit.machining.steadiness` with the steady window (the
-    last half of the cut after first contact) split into two windows, each a
-    quarter of that cut.
+    Steady: :func:`pfemkit.machining.steady_cut` (the steady window, the last
+    half of the cut after first contact, split into two quarters).
     """
-    from ..machining import steadiness
-    from ..plots.quicklook import travel
+    from ..machining import steady_cut
 
     h = run.history
-    x, _ = travel(run.directory, h)
-    halfway = x[np.argmax(h["time"] >= window.start)] if steady.any() else x[-1]
-    quarter = (float(x[-1]) - float(halfway)) / 2.0
-    state = steadiness(x, h["tool_force_x"], window=quarter) if quarter > 0 else None
+    state = steady_cut(h["time"], h["tool_force_x"], 1.0)  # the windows' length in time: the speed does not matter
     out = {
-        "cutting_force_steady": bool(state.steady) if state else False,
-        "cutting_force_change_percent": 100.0 * state.change if state else float("nan"),
+        "cutting_force_steady": state.steady,
+        "cutting_force_change_percent": 100.0 * state.change,
     }
     for column in ("chip_thickness_ratio", "shear_angle", "contact_length"):
         values = h[column][steady] if column in h.columns and steady.any() else np.array([])
