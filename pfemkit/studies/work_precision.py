@@ -233,7 +233,7 @@ def write_study(rows, ref, out, key):
             "sigma_error", "converged", "reused", "message", "directory"]  # fmt: skip
     import io
 
-    from ..io.atomic import write_text, write_with
+    from ..io.atomic import write_text
 
     buffer = io.StringIO()
     w = csv.writer(buffer, lineterminator="\n")
@@ -241,45 +241,9 @@ def write_study(rows, ref, out, key):
     for r in rows:
         w.writerow([r.get("value") if c == key else r.get(c, "") for c in cols])
     write_text(os.path.join(out, "study.csv"), buffer.getvalue())
-    from matplotlib.ticker import FuncFormatter
+    from ..plots.work_precision import draw_work_precision
 
-    from ..plots.backend import pyplot
-
-    plt = pyplot()
-
-    def plain(v, _):  # 1, 2, 5, 10, 20 ... on log axes, not 2x10^0, and no crowd of labels between
-        if v <= 0:
-            return ""
-        lead = round(v / 10 ** np.floor(np.log10(v)), 6)
-        return f"{v:g}" if lead in (1.0, 2.0, 5.0) else ""
-
-    plain = FuncFormatter(plain)
-    fig, axes = plt.subplots(1, 2, figsize=(10.5, 4.0))
-    for ax, err, label in zip(axes, ("force_error", "sigma_error"), ("cutting force", "σxx at the sample points")):
-        for variant in sorted({r["variant"] for r in rows}):
-            pts = sorted(
-                (r["wall_time"], r[err], r["value"])
-                for r in rows
-                if r["variant"] == variant and r.get("converged") and np.isfinite(r.get(err, np.nan)) and r[err] > 0
-            )
-            if pts:
-                t, e, v = zip(*pts)
-                ax.loglog(t, e, "o-", label=variant.upper().replace("APFEM", "A-PFEM"))
-                for ti, ei, vi in pts:
-                    ax.annotate(f"{vi:g}", (ti, ei), fontsize=7, xytext=(3, 3), textcoords="offset points")
-        ax.set_xlabel("wall time [s]")
-        ax.set_ylabel(f"relative error, {label}")
-        for axis in (ax.xaxis, ax.yaxis):
-            axis.set_major_formatter(plain)
-            axis.set_minor_formatter(plain)
-        ax.tick_params(which="minor", labelsize=7)
-        ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=8)
-    if ref is not None:
-        fig.suptitle(f"reference: {ref['variant']} at {key} = {ref['value']:g}", fontsize=9)
-    fig.tight_layout()
-    write_with(os.path.join(out, "work_precision.png"), lambda tmp: fig.savefig(tmp, dpi=130, format="png"))
-    plt.close(fig)
+    draw_work_precision(rows, ref, key, os.path.join(out, "work_precision.png"))
 
 
 @dataclass(frozen=True)
