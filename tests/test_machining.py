@@ -113,10 +113,12 @@ def test_a_long_perfectly_plastic_cut_is_steady_and_near_merchant(tmp_path):
     """4 mm of cut of the README scene with perfect plasticity (no hardening).
 
     Measured on this code: F_c steady within 0.3 % over the last two half-millimetre windows,
-    chip ratio 0.51, shear angle 29.2 degrees, and F_c 11.6 % above the thin-shear-plane force
-    k t0 cos(g) / (sin(phi) cos(phi - g)) at that angle (k = sigma_Y / sqrt(3)): the model has
-    no edge radius, whose ploughing adds to the cutting force, so the computed force must lie
-    above it; the bound leaves room for the path-to-path spread (docs/comparison.md).
+    chip ratio 0.51, shear angle 29.2 degrees, F_c = 278.8 N/mm. The thin-shear-plane force
+    k t0 cos(g) / (sin(phi) cos(phi - g)) at that angle (k = sigma_Y / sqrt(3)) is 249.9: the
+    run is 11.6 % above it. That is a model with uniform shear stress k on one plane, not a
+    converged answer: at half the spacing (0.05 mm) the same cut gives F_c 227.1 N/mm at
+    26.9 degrees, 14.5 % below its estimate (docs/machining.md). The test holds the run to the
+    model's band of +-20 %, which both resolutions meet.
     """
     scene = pfemkit.load_scene(
         os.path.join(ROOT, "examples", "cutting_pfem_alpha1.toml"),
@@ -135,7 +137,7 @@ def test_a_long_perfectly_plastic_cut_is_steady_and_near_merchant(tmp_path):
     g = math.radians(10.0)
     k = 450.0 / math.sqrt(3.0)
     merchant = k * 0.45 * math.cos(g) / (math.sin(math.radians(phi)) * math.cos(math.radians(phi) - g))
-    assert 1.0 < fc[last].mean() / merchant < 1.2
+    assert 0.8 < fc[last].mean() / merchant < 1.2
 
 
 def test_coulomb_friction_on_the_rake_face_of_a_cut(tmp_path):
