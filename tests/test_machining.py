@@ -92,7 +92,9 @@ def test_steady_cut_windows_follow_first_contact():
     assert not machining.steady_cut(t, rising, 2.0).steady
     assert machining.cutting_speed({"boundary": [{"velocity": [3.0, 4.0]}]}) == 5.0
     assert machining.cutting_speed({"boundary": [{"velocity": [1.0, 0.0], "amplitude": [[0, 0], [1, 1]]}]}) is None
-    assert machining.cutting_speed({"time": {"amplitude": [[0, 1], [1, 1]]}, "boundary": [{"velocity": [1, 0]}]}) is None
+    assert (
+        machining.cutting_speed({"time": {"amplitude": [[0, 1], [1, 1]]}, "boundary": [{"velocity": [1, 0]}]}) is None
+    )
 
 
 def test_a_frictionless_cut_has_no_tangential_force_on_the_rake_and_a_chip(tmp_path):
