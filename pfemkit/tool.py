@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .mesh.quality import barycentric
+from .mesh.topology import polygon_area
 
 
 @dataclass(frozen=True)
@@ -194,8 +195,7 @@ class RigidTool:
                 if len(poly) < 3:
                     break
             if len(poly) >= 3:
-                v = np.array(poly)
-                out[i] = 0.5 * abs(float(np.dot(v[:, 0], np.roll(v[:, 1], -1)) - np.dot(v[:, 1], np.roll(v[:, 0], -1))))
+                out[i] = abs(polygon_area(np.array(poly)))
         return out
 
     def intruded_elements(self, points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
