@@ -178,3 +178,17 @@ def test_coulomb_friction_on_the_rake_face_of_a_cut(tmp_path):
     merchant = math.tan(math.atan(mu) - math.radians(10.0))
     measured = float(np.mean(h["tool_force_y"][late] / h["tool_force_x"][late]))
     assert 0.93 < measured / merchant < 1.0
+
+
+def test_the_steady_example_is_the_main_job_long_and_fine():
+    """examples/cutting_pfem_steady.toml is what docs/machining.md measured: the main job at spacing 0.05 over 4 mm."""
+    steady = pfemkit.load_scene(os.path.join(ROOT, "examples", "cutting_pfem_steady.toml"))
+    main = pfemkit.load_scene(
+        os.path.join(ROOT, "examples", "cutting_pfem_alpha1.toml"),
+        ["domain.spacing=0.05", "time.steps=400", "time.t_end=4.0"],
+    )
+    drop = ("name", "output")
+    assert {k: v for k, v in steady.source.items() if k not in drop} == {
+        k: v for k, v in main.source.items() if k not in drop
+    }
+    assert len(steady.domain.points) == 2109

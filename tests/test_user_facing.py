@@ -195,3 +195,12 @@ def test_compare_from_python_returns_its_table_and_figures(tmp_path):
     assert not (tmp_path / "run.log").exists()
     with pytest.raises(pfemkit.SceneError, match="two scenes of the comparison are named 'apfem'"):
         pfemkit.compare([apfem, apfem], tmp_path / "twice")
+
+
+def test_every_example_scene_is_valid():
+    import glob
+
+    scenes = sorted(glob.glob(os.path.join(ROOT, "examples", "*.toml")))
+    assert len(scenes) >= 10
+    for path in scenes:
+        assert pfemkit.load_scene(path).time.steps >= 1, path
