@@ -82,6 +82,19 @@ def test_steadiness_of_known_histories():
     assert not machining.steadiness(x[:60], rise[:60], window=0.5).steady  # shorter than two windows
 
 
+def test_plastic_work_of_linear_hardening_is_the_integral_of_the_flow_stress():
+    from pfemkit.energy import plastic_work, support_work
+    from pfemkit.materials import j2, neo_hookean
+
+    steel = j2(E=210000.0, nu=0.3, yield_stress=450.0, hardening_modulus=129.0)
+    # int_0.1^0.3 (450 + 129 a) da = 450 * 0.2 + 129 * (0.3^2 - 0.1^2) / 2, on volumes 2 and 0.5
+    exact = 450.0 * 0.2 + 129.0 * (0.09 - 0.01) / 2.0
+    assert plastic_work(steel, [0.1, 0.1], [0.3, 0.3], [2.0, 0.5]) == pytest.approx(2.5 * exact, rel=1e-14)
+    assert plastic_work(steel, [0.2], [0.2], [1.0]) == 0.0  # elastic: no plastic work
+    assert plastic_work(neo_hookean(E=1000.0, nu=0.3), [0.0], [0.5], [1.0]) == 0.0
+    assert support_work([300.0, -50.0], [0.01, 0.0]) == pytest.approx(3.0)
+
+
 def test_steady_cut_windows_follow_first_contact():
     t = np.linspace(0.01, 2.0, 200)
     force = np.where(t < 0.4, 0.0, 300.0)  # contact from t = 0.4: the cut after it is 1.6, a quarter 0.4
@@ -140,6 +153,12 @@ def test_a_long_perfectly_plastic_cut_is_steady_and_near_merchant(tmp_path):
     k = 450.0 / math.sqrt(3.0)
     merchant = k * 0.45 * math.cos(g) / (math.sin(math.radians(phi)) * math.cos(math.radians(phi) - g))
     assert 0.8 < fc[last].mean() / merchant < 1.2
+    # the energy of the steady cut: the base's work is F_c v dt, and the material turns 95.2 %
+    # of it into plastic work (measured; the stored elastic energy no longer grows, the rest is
+    # what the remeshing and the elements removed at the edge take): never more than it receives
+    np.testing.assert_allclose(h["support_work"], fc * 0.01, rtol=1e-9, atol=1e-12)
+    share = h["plastic_work"][last].sum() / h["support_work"][last].sum()
+    assert 0.9 < share <= 1.0
 
 
 def test_coulomb_friction_on_the_rake_face_of_a_cut(tmp_path):

@@ -57,6 +57,8 @@ COLUMNS = {
     "contact_particles": ("1", "particles pressing on the tool"),
     "max_penetration": ("mm", "deepest penetration of a particle into the tool"),
     "augmentations": ("1", "augmented-Lagrangian rounds after the first solve"),
+    "support_work": ("N mm/mm", "work the prescribed boundaries do on the workpiece in the step (pfemkit.energy)"),
+    "plastic_work": ("N mm/mm", "plastic work of the material in the step: dissipation and stored hardening"),
     "chip_thickness": (
         "mm",
         "chip thickness normal to the rake face, 1-2 depths of cut above the surface (with a cutting tool)",

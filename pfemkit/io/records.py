@@ -49,6 +49,8 @@ def history_row(
         "contact_particles": outcome.contact.n_active,
         "max_penetration": outcome.contact.penetration,
         "augmentations": outcome.augmentations,
+        "support_work": outcome.support_work,
+        "plastic_work": outcome.plastic_work,
     }
     if scene.tool is not None and scene.tool.rake_angle is not None and scene.tool.depth_of_cut is not None:
         row.update(_chip_columns(scene, particles, mesh, outcome))  # a cutting tool, not a punch

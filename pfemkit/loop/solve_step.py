@@ -16,6 +16,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..energy import plastic_work, support_work
 from ..errors import StepFailed
 from ..fem import newton
 from ..fem.forms import Bases
@@ -53,6 +54,8 @@ class StepOutcome:
     substeps: int = 1
     dt_min: float = 0.0  # the shortest substep (0: the whole step)
     failed_iterations: int = 0  # Newton iterations of attempts that were cut back
+    plastic_work: float = 0.0  # N mm / mm over the (sub)step (pfemkit.energy)
+    support_work: float = 0.0  # N mm / mm over the (sub)step
 
 
 def solve_step(parts: Parts, particles: Particles, triangles: np.ndarray, t0: float, t1: float) -> StepOutcome:
@@ -116,19 +119,25 @@ def solve_step(parts: Parts, particles: Particles, triangles: np.ndarray, t0: fl
             report = contact.finish(x1_local)
         report = _on_all_particles(report, active, len(particles))
     moved = moved_particles(parts, particles, active, tri, bases, element_cols, ev, z, x1_local, dt)
+    residual = problem.residual(ev, z)
+    end_cols = ev.state.to_columns()
+    work = plastic_work(parts.material, element_cols[:, 5], end_cols[:, 5], bases.areas * ev.j / end_cols[:, 4])
+    supports = support_work(residual[problem.fixed], problem.fixed_values)
     done = clock.perf_counter()
     return StepOutcome(
         moved,
         ev.stress,
         bases.areas * ev.j,
         bases.areas.copy(),
-        ev.state.to_columns(),
+        end_cols,
         tally["iterations"],
         tally["residuals"],
-        bc.reactions(problem.residual(ev, z)[: system.n_u]),
+        bc.reactions(residual[: system.n_u]),
         report,
         len(rounds) - 1,
         {"solve": solved - start, "transfer": done - solved},
+        plastic_work=work,
+        support_work=supports,
     )
 
 

@@ -75,6 +75,8 @@ def _combined(outcomes, wasted, dt_min):
         iterations=sum(o.iterations for o in outcomes),
         residuals=[r for o in outcomes for r in o.residuals],
         augmentations=sum(o.augmentations for o in outcomes),
+        plastic_work=sum(o.plastic_work for o in outcomes),
+        support_work=sum(o.support_work for o in outcomes),
         times=times,
         substeps=len(outcomes),
         dt_min=dt_min,
