@@ -8,7 +8,6 @@ import numpy as np
 from .. import __version__
 from ..timing import STEP_PHASES
 from .atomic import write_text
-from .columns import unit_of
 
 
 def history_row(
@@ -211,7 +210,8 @@ def summary_header(scene) -> dict:
 
 
 def write_summary(out, header, history, particles, triangles, status, message, wall):
-    """Write ``summary.json`` atomically: ``header`` (:func:`summary_header`) and the run's progress.
+    """Write ``summary.json`` atomically: ``header`` (:func:`summary_header`, and the columns' ``units``
+    once the history has them) and the run's progress.
 
     ``status`` is one of :data:`STATUSES`. The work per call does not grow with the steps, except
     the Newton histogram, which is written once the run has ended.
@@ -226,7 +226,6 @@ def write_summary(out, header, history, particles, triangles, status, message, w
         "n_particles": len(particles),
         "n_elements": int(len(triangles)),
         "final_time": float(history.rows[-1][history.columns.index("time")]) if len(history) else 0.0,
-        "units": {column: unit_of(column) for column in history.columns},  # docs/output.md says what each is
     }
     if status != "running":
         # per step, the iterations of attempts that were cut back included (each one is a factorisation)

@@ -29,6 +29,7 @@ from ..particles import Particles
 from .atomic import write_text
 from .checkpoint import FILENAME as CHECKPOINT
 from .checkpoint import Checkpoint, load_checkpoint, save_checkpoint
+from .columns import unit_of
 from .folder import clear_previous_run, prepare_output
 from .history import History, HistoryWriter
 from .records import differing_keys, extendable, resume_hash, summary_header, write_summary
@@ -144,6 +145,8 @@ class RunOutput:
 
     def _summary(self) -> None:
         s = self.state
+        if "units" not in self._header and self.history.columns:  # the columns are fixed by the first row
+            self._header = {**self._header, "units": {c: unit_of(c) for c in self.history.columns}}
         write_summary(
             self.out, self._header, self.history, s.particles, s.triangles, self.status, self.message, self.wall_time
         )
