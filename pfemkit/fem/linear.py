@@ -62,6 +62,25 @@ def solver_name(kind="auto"):
     return names[resolve(kind)]
 
 
+def factorize(matrix, kind="auto"):
+    """Factorise ``matrix`` once; return ``solve(rhs)`` for a vector or an ``(n, k)`` block of right-hand sides.
+
+    ``RuntimeError`` if the matrix is singular. The factorisation is the one
+    :func:`spsolve` performs; the extra right-hand sides cost only the
+    triangular solves.
+    """
+    if resolve(kind, matrix.shape[0]) == "pardiso":
+        solver = _pardiso_solver()
+        csr = matrix.tocsr()
+        solver.remove_stored_factorization()
+        solver.factorize(csr)
+        return lambda rhs: solver.solve(csr, rhs)
+    import scipy.sparse.linalg as spla
+
+    lu = spla.splu(matrix.tocsc(), permc_spec="COLAMD")
+    return lu.solve
+
+
 def spsolve(matrix, rhs, kind="auto"):
     """Solve ``matrix x = rhs`` (one factorisation and solve); ``RuntimeError`` if singular."""
     if resolve(kind, matrix.shape[0]) == "pardiso":

@@ -20,8 +20,15 @@ import numpy as np
 from ..errors import InadmissibleState
 from ..timing import phase, probe_matrix
 from . import linear
+from .contact_direction import condensed_direction
 
 log = logging.getLogger(__name__)
+
+# the extrapolated start is kept unless its residual exceeds the plain start's this many times:
+# its |R| is above the linear predictor's in about a third of the steps of a cut, yet Newton
+# converges from it in fewer iterations, because its particles move as the body did and its
+# contact is the last step's (README main job: 6.3 iterations a step against 10.3, docs/formulation.md)
+EXTRAPOLATED_WITHIN = 10.0
 
 
 @dataclass
@@ -52,8 +59,9 @@ def predict(problem, guess, extrapolated=None, linear_kind="auto", project=None)
     stiffness. Returns the iterate, or the plain start if that fails.
 
     With ``extrapolated`` (the increment at the particles' last velocity) it
-    is returned when its residual is below the plain start's, without the
-    linear solve; otherwise the linearised predictor is computed. ``project(z)``,
+    is returned when the particles move and its residual is below
+    :data:`EXTRAPOLATED_WITHIN` times the plain start's, without the linear
+    solve; otherwise the linearised predictor is computed. ``project(z)``,
     if given, maps an iterate to an admissible one (particles put back out of
     the tool): the linearised predictor knows nothing of a contact that
     starts within the step, so it is also tried projected, and the one with
@@ -67,7 +75,8 @@ def predict(problem, guess, extrapolated=None, linear_kind="auto", project=None)
         # predictor (one more factorisation) is only computed when it is not
         extrapolated = problem.start(extrapolated)
         r_plain, r_extrapolated = _residual_norm(problem, plain), _residual_norm(problem, extrapolated)
-        if r_extrapolated < r_plain:  # (equal: no velocity yet)
+        moving = np.any(extrapolated != plain)  # (equal: no velocity yet)
+        if r_extrapolated < r_plain or (moving and r_extrapolated < EXTRAPOLATED_WITHIN * r_plain):
             log.debug("predictor: extrapolated |R| %.3e (plain %.3e)", r_extrapolated, r_plain)
             return extrapolated
     # here the extrapolated start is no better than the plain one, and a small residual of the
@@ -117,7 +126,17 @@ def solve(problem, z0, options):
 
     ``problem`` provides ``evaluate(z, tangent)``, ``residual(ev, z)``,
     ``jacobian(ev, z)``, ``free_jacobian(ev, z)`` (its free-free block),
-    ``free`` (indices), ``reference(ev)``, ``n_u`` and ``length``.
+    ``free`` (indices), ``reference(ev)``, ``n_u``, ``length`` and
+    ``contact`` (a :class:`~pfemkit.strategies.ContactStep` or ``None``).
+
+    Each correction is computed twice from one factorisation of ``K``: the
+    plain ``K dz = -R`` and, when the contact step names its candidates, the
+    correction with the contact solved exactly on the linearised body
+    (:mod:`pfemkit.fem.contact_direction`). The contact-exact full step is
+    taken when it lowers ``|R|``; otherwise the line search runs along the
+    plain correction (a descent direction for ``|R|``, which the other need
+    not be), and the contact-exact step is still taken if its ``|R|`` is
+    below the one the search found.
     """
     z = z0.copy()
     history = []
@@ -128,6 +147,7 @@ def solve(problem, z0, options):
     R, rnorm = _norm(problem, ev, z)
     last_du, first = np.inf, 1.0
     limit = options.max_iterations
+    small = options.increment_tolerance * problem.length
     it = -1
     while it < limit:
         it += 1
@@ -136,7 +156,7 @@ def solve(problem, z0, options):
         log.debug("newton it %d |R| = %.3e (tol %.3e) |du| = %.3e", it, rnorm, tol, last_du)
         if not np.isfinite(rnorm):
             return NewtonResult(z, ev, False, it, history, "residual is NaN or Inf")
-        if rnorm <= tol and (it == 0 or last_du <= options.increment_tolerance * problem.length):
+        if rnorm <= tol and (it == 0 or last_du <= small or _next_correction(history, last_du) <= small):
             return NewtonResult(z, ev, True, it, history)
         if it == limit:
             # an iteration that is converging fast is not cut off at the limit (up to twice it):
@@ -149,22 +169,62 @@ def solve(problem, z0, options):
         free = problem.free
         with phase("assemble"):
             K = problem.free_jacobian(ev, z)
-        dz = np.zeros_like(z)
         probe_matrix(K, -R[free])
         try:
             with phase("linear_solve"):
-                dz[free] = linear.spsolve(K, -R[free], options.linear)
+                exact, plain = condensed_direction(problem, z, -R[free], linear.factorize(K, options.linear))
         except RuntimeError as exc:  # singular factorisation
             return NewtonResult(z, ev, False, it, history, f"linear solve failed: {exc}")
+        dz = np.zeros_like(z)
+        dz[free] = plain
         if not np.all(np.isfinite(dz)):
             return NewtonResult(z, ev, False, it, history, "singular tangent (NaN correction)")
-        z, ev, R, rnorm, step = _line_search(problem, z, dz, rnorm, options, first)
+        contact_exact = None if exact is plain else _full_step(problem, z, free, exact)
+        if contact_exact is not None and contact_exact[3] < rnorm:
+            log.debug("contact-exact step: |R| %.3e", contact_exact[3])
+            z_new, ev, R, rnorm = contact_exact
+            z, last_du, first = z_new, _max_displacement(problem, z_new - z), 1.0
+            continue
+        z_new, ev, R, rnorm, step = _line_search(problem, z, dz, rnorm, options, first)
+        if contact_exact is not None and (ev is None or contact_exact[3] < rnorm):
+            log.debug("contact-exact step, below the line search's |R| %.3e: |R| %.3e", rnorm, contact_exact[3])
+            z_new, ev, R, rnorm = contact_exact
+            z, last_du, first = z_new, _max_displacement(problem, z_new - z), 1.0
+            continue
         if ev is None:
             return NewtonResult(z, None, False, it + 1, history, "no admissible step along the Newton direction")
-        last_du = step * float(np.max(np.abs(dz[: problem.n_u]), initial=0.0))
+        z, last_du = z_new, step * _max_displacement(problem, dz)
         if options.line_search == "residual":
             first = min(1.0, 4.0 * step)
     return NewtonResult(z, ev, False, limit, history, f"no convergence in {limit} iterations")
+
+
+def _next_correction(history, last_du):
+    """The size the next correction would have: the last one times the residual's contraction.
+
+    Only while the residual contracts fast (by 10 or more in the last
+    iteration), where Newton converges quadratically and this estimate is an
+    upper bound; ``inf`` otherwise.
+    """
+    if len(history) >= 2 and history[-1] < 0.1 * history[-2]:
+        return last_du * history[-1] / history[-2]
+    return np.inf
+
+
+def _max_displacement(problem, dz):
+    return float(np.max(np.abs(dz[: problem.n_u]), initial=0.0))
+
+
+def _full_step(problem, z, free, correction):
+    """``(z, evaluation, R, |R|)`` after the full ``correction`` of the free dofs, or ``None`` if inadmissible."""
+    trial = z.copy()
+    trial[free] += correction
+    try:
+        ev = problem.evaluate(trial, tangent=True)
+    except InadmissibleState:
+        return None
+    R, rn = _norm(problem, ev, trial)
+    return (trial, ev, R, rn) if np.isfinite(rn) else None
 
 
 def _line_search(problem, z, dz, rnorm, options, first=1.0):
@@ -185,12 +245,15 @@ def _line_search(problem, z, dz, rnorm, options, first=1.0):
 
     ``none``: always the full step.
 
-    With ``residual`` the search starts from ``first``: four times the last
-    accepted length (capped at 1). An active-set change (a particle reaching
-    the tool, an element yielding) typically admits only a short step, and
-    the next few iterations lengthen it by about a factor of two each;
-    starting near there saves the halvings from 1 each time, and the cap
-    lets the full step return as soon as it is acceptable.
+    With ``residual`` the search tries the full step, then continues from
+    ``first``: four times the last accepted length (capped at 1). An
+    active-set change (a particle reaching the tool, an element yielding)
+    typically admits only a short step, and the next few iterations lengthen
+    it by about a factor of two each; continuing near there saves the
+    halvings from 1 each time. The full step is tried first all the same:
+    once the active sets have settled it is accepted at once, where
+    lengthening from a short step would cost four or five iterations
+    (measured on the README main job: 6.9 against 6.3 iterations a step).
 
     The full step is evaluated with its tangent, since near the solution it
     is the one taken; shorter trials are evaluated without (a complex-step
@@ -201,11 +264,12 @@ def _line_search(problem, z, dz, rnorm, options, first=1.0):
     steps = [first * 0.5**k for k in range(11 if kind != "none" else 1)]
     if first < 1.0:
         steps += [first * 0.5**k for k in range(11, 14)]  # as short as a search from 1 reaches
+        steps = [1.0] + steps  # but the full step first: once the active sets settle it is the one taken
     best = None
     for s in steps:
         trial = z + s * dz
         try:
-            ev = problem.evaluate(trial, tangent=s == first)
+            ev = problem.evaluate(trial, tangent=s == steps[0])
         except InadmissibleState as exc:
             log.debug("line search s=%.3g inadmissible: %s", s, exc)
             continue

@@ -181,7 +181,16 @@ class ContactModel(ABC):
 
 
 class ContactStep(ABC):
-    """Contact forces of one step as a function of the current positions."""
+    """Contact forces of one step as a function of the current positions.
+
+    ``candidates`` (optional): indices of the step's particles that can carry
+    a contact force in it. When a step provides them, Newton solves the
+    contact exactly on the linearised body in each correction
+    (:mod:`pfemkit.fem.contact_direction`); ``None`` (the default) gives the
+    plain linearised correction.
+    """
+
+    candidates: np.ndarray | None = None
 
     @abstractmethod
     def forces(self, x: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]]:

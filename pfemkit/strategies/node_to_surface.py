@@ -96,6 +96,7 @@ class _NodeToSurfaceStep(ContactStep):
         self.model, self.tool, self.x_n, self.nodes = model, tool, x_n, nodes
         self.multipliers, self.k, self.h, self.round = multipliers, stiffness, length, round
         self.n_dofs = 2 * len(x_n)
+        self.candidates = nodes  # the Newton correction solves their contact exactly (fem/contact_direction.py)
 
     def _normal_force(self, x):
         xc = x[self.nodes]

@@ -1,0 +1,91 @@
+"""The Newton correction that solves the contact exactly on the linearised body.
+
+Oracle: the piecewise-linear problem (linear springs pressed against a wall)
+solved by enumerating every active set, which shares no code with the
+semi-smooth iteration under test.
+"""
+
+import itertools
+
+import numpy as np
+import scipy.sparse as sp
+
+from pfemkit.fem import linear
+from pfemkit.fem.contact_direction import condensed_direction
+from pfemkit.strategies import CloudScale
+from pfemkit.strategies.node_to_surface import NodeToSurface
+from pfemkit.tool import RigidTool
+
+
+class _Springs:
+    """``n`` particles on a line of springs above a wall ``y = 0``: the problem the Newton solver sees.
+
+    Each particle is tied to its neighbours and to a fixed anchor above it; the
+    contact is penalty contact with a wide wall below (its top face). All dofs are free
+    and there is no pressure field.
+    """
+
+    def __init__(self, heights):
+        n = len(heights)
+        self.x_n = np.column_stack([np.linspace(0.2, 0.8, n), heights])
+        self.n_u = 2 * n
+        self.free = np.arange(2 * n)
+        self.contact = _contact(self.x_n)
+        rng = np.random.default_rng(3)
+        A = rng.normal(size=(2 * n, 2 * n))
+        self.K_material = A @ A.T + 2 * n * np.eye(2 * n)  # SPD, as the material tangent
+        self.load = rng.normal(size=2 * n) * 3.0
+        self.load[1::2] = -np.abs(self.load[1::2]) - 40.0  # every particle pushed down, toward the wall
+
+
+def _contact(x_n):
+    wall = np.array([[-10.0, -10.0], [10.0, -10.0], [10.0, 0.0], [-10.0, 0.0]])  # its top face is the wall
+    tool = RigidTool(wall, rake_angle=None, clearance_angle=None, edge_radius=0.0, depth_of_cut=None)
+    model = NodeToSurface(penalty=1.0)  # k = 100 with modulus 100: comparable to the springs
+    return model.begin_step(tool, x_n, np.arange(len(x_n)), motion=1.0, scale=CloudScale(0.1, 0.1), modulus=100.0)
+
+
+def _enumerated(problem):
+    """The exact solution of ``K_m du = load + f_c(x_n + du)`` by trying every active set."""
+    n = problem.n_u // 2
+    k = 100.0
+    for active in itertools.product([False, True], repeat=n):
+        K = problem.K_material.copy()
+        rhs = problem.load.copy()
+        for i in np.flatnonzero(active):  # f_y = k (-(y_n + du_y)) on an active particle
+            K[2 * i + 1, 2 * i + 1] += k
+            rhs[2 * i + 1] -= k * problem.x_n[i, 1]
+        du = np.linalg.solve(K, rhs)
+        y = problem.x_n[:, 1] + du[1::2]
+        if np.all((y < 0) == np.array(active)):
+            return du
+    raise AssertionError("no consistent active set")
+
+
+def test_the_contact_exact_correction_solves_the_piecewise_linear_problem():
+    heights = np.array([0.3, 0.05, 0.01, 0.2, -0.002])  # one already pressed in, others to come
+    problem = _Springs(heights)
+    z = np.zeros(problem.n_u)
+    f_c, (rows, cols, vals) = problem.contact.forces(problem.x_n)
+    J = np.zeros((problem.n_u, problem.n_u))
+    np.add.at(J, (rows, cols), vals)
+    K = problem.K_material - J  # the tangent Newton factorises: material minus contact
+    R = problem.K_material @ z - problem.load - f_c
+    exact, plain = condensed_direction(problem, z, -R, linear.factorize(sp.csc_matrix(K)))
+    reference = _enumerated(problem)
+    np.testing.assert_allclose(exact, reference, rtol=1e-10, atol=1e-12)
+    # the plain correction is K^-1 (-R): it knows only the particle already in contact
+    np.testing.assert_allclose(plain, np.linalg.solve(K, -R), rtol=1e-12)
+    assert np.abs(plain - reference).max() > 1e-2  # so the test can tell the two apart
+    y = problem.x_n[:, 1] + exact[1::2]
+    assert (y < 0).sum() >= 2  # contact was gained along the way
+
+
+def test_a_correction_along_which_the_contact_stays_linear_is_the_plain_one():
+    heights = np.array([0.5, 0.6, 0.7])  # far above the wall: nothing can touch it
+    problem = _Springs(heights)
+    problem.load[1::2] = -1.0
+    K = problem.K_material
+    R = -problem.load
+    exact, plain = condensed_direction(problem, np.zeros(problem.n_u), -R, linear.factorize(sp.csc_matrix(K)))
+    assert exact is plain
