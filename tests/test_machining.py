@@ -156,7 +156,10 @@ def test_a_long_perfectly_plastic_cut_is_steady_and_near_merchant(tmp_path):
     # the energy of the steady cut: the base's work is F_c v dt, and the material turns 95.2 %
     # of it into plastic work (measured; the stored elastic energy no longer grows, the rest is
     # what the remeshing and the elements removed at the edge take): never more than it receives
-    np.testing.assert_allclose(h["support_work"], fc * 0.01, rtol=1e-9, atol=1e-12)
+    # (a step cut into substeps sums F dx over them, so the identity with the end force holds for whole steps)
+    whole = h["substeps"] == 1
+    assert whole.mean() > 0.95
+    np.testing.assert_allclose(h["support_work"][whole], fc[whole] * 0.01, rtol=1e-9, atol=1e-12)
     share = h["plastic_work"][last].sum() / h["support_work"][last].sum()
     assert 0.9 < share <= 1.0
 
