@@ -167,14 +167,18 @@ def test_substeps_halve_on_failure_and_grow_back():
     parts = Parts.of(scene)
     calls = []
 
-    def fake_solve(particles, triangles, t0, t1):
-        calls.append((t0, t1))
+    def fake_solve(particles, triangles, t0, t1, classical=False):
+        calls.append((t0, t1, classical))
         if t1 - t0 > 0.3 * 0.01 + 1e-15 and t0 < 0.005:
-            raise StepFailed("no convergence in 10 iterations")
+            raise StepFailed("no convergence in 10 iterations", 10)
         z = np.zeros(1)
         return StepOutcome(particles, z, z, z, z, 2, [1.0], {}, NO_CONTACT, 0, {"solve": 0.0})
 
     outcome, cutbacks = advance(fake_solve, parts.initial_particles(), scene.domain.triangles, 0.0, 0.01, scene.solver)
+    # a failed substep is tried again at its length with the classical Newton, and only then halved
+    assert calls[:4] == [(0.0, 0.01, False), (0.0, 0.01, True), (0.0, 0.005, False), (0.0, 0.005, True)]
+    assert outcome.failed_iterations == 4 * 10
+    calls = [(a, b) for a, b, _ in calls]
     accepted = [(a, b) for a, b in calls if not (b - a > 0.003 + 1e-15 and a < 0.005)]
     lengths = np.round(np.diff(np.array(accepted), axis=1)[:, 0] / 0.01, 12)
     # 1 -> 1/2 -> 1/4 accepted twice (easy), then 1/2 (allowed after t = 0.005), then the rest

@@ -21,7 +21,7 @@ def _params():
 
 
 # the measured outcome of every case (docs/robustness.md): a regression to a clean stop fails
-STOPS = {"E/sigma_Y = 1e6", "dt x 100 (one step of 1 mm)"}
+STOPS = {"dt x 100 (one step of 1 mm)"}  # E/sigma_Y = 1e6 converges since the classical retry
 
 
 @pytest.mark.parametrize("name", list(_params()))

@@ -19,7 +19,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..materials.neo_hookean import volumetric_pressure
+from ..errors import InadmissibleState
+from ..materials.j2 import J2Plasticity
+from ..materials.neo_hookean import NeoHookean, volumetric_pressure
+from ..materials.plane_tangent import mixed_piola
 from ..materials.state import VOIGT, MaterialState
 from ..options import finite_number
 from ..timing import phase
@@ -27,6 +30,9 @@ from .assembly import P1Assembler
 from .evaluation import Evaluation, checked_jacobian, head_state
 from .kinematics import det2, embed_plane_strain, inv_transpose2
 from .tangent import evaluate
+
+# False: every tangent by complex step (the oracle the closed form is tested against)
+CLOSED_FORM_TANGENT = True
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -55,6 +61,8 @@ class MixedUPSystem:
         self.bases, self.material, self.state = bases, material, state
         # materials with a plane-strain kernel take the fast path (materials/plane_strain.py)
         self.plane = hasattr(material, "update_plane")
+        # the built-in materials' tangent in closed form (materials/plane_tangent.py); a plugin's by complex step
+        self.closed_form = CLOSED_FORM_TANGENT and isinstance(material, (J2Plasticity, NeoHookean))
         self.columns = state.to_columns()
         self.assembler = P1Assembler(bases, pressure=True)
         self.n_u = self.assembler.n_u
@@ -106,9 +114,14 @@ class MixedUPSystem:
             m = f2.shape[0]
             p_c = asm.centroid_values(p)
             if self.plane:
-                (P, g), derivatives, (components, columns) = evaluate(
-                    self._piola_plane, f2, self.columns, p_c, tangent=tangent
-                )
+                if tangent and self.closed_form:
+                    (P, g), derivatives, (components, columns) = mixed_piola(self.material, f2, self.columns, p_c)
+                    if not (np.all(np.isfinite(P)) and np.all(np.isfinite(g))):
+                        raise InadmissibleState("non-finite stress")
+                else:
+                    (P, g), derivatives, (components, columns) = evaluate(
+                        self._piola_plane, f2, self.columns, p_c, tangent=tangent
+                    )
                 sigma = np.zeros((m, 3, 3))
                 for k, (row, col) in enumerate(VOIGT):
                     sigma[:, row, col] = sigma[:, col, row] = components[k][:m].real

@@ -29,6 +29,8 @@ log = logging.getLogger(__name__)
 # converges from it in fewer iterations, because its particles move as the body did and its
 # contact is the last step's (README main job: 6.3 iterations a step against 10.3, docs/formulation.md)
 EXTRAPOLATED_WITHIN = 10.0
+# iterations over which a solve past its limit must halve its residual to go on
+PROGRESS_SPAN = 10
 
 
 @dataclass
@@ -48,7 +50,7 @@ def _norm(problem, ev, z):
     return r, float(np.linalg.norm(r[problem.free]))
 
 
-def predict(problem, guess, extrapolated=None, linear_kind="auto", project=None):
+def predict(problem, guess, extrapolated=None, linear_kind="auto", project=None, *, classical=False):
     """Linearised predictor from the start of the step.
 
     Imposing the prescribed increments on the boundary particles alone puts
@@ -61,7 +63,7 @@ def predict(problem, guess, extrapolated=None, linear_kind="auto", project=None)
     With ``extrapolated`` (the increment at the particles' last velocity) it
     is returned when the particles move and its residual is below
     :data:`EXTRAPOLATED_WITHIN` times the plain start's, without the linear
-    solve; otherwise the linearised predictor is computed. ``project(z)``,
+    solve (``classical``: only when below it); otherwise the linearised predictor is computed. ``project(z)``,
     if given, maps an iterate to an admissible one (particles put back out of
     the tool): the linearised predictor knows nothing of a contact that
     starts within the step, so it is also tried projected, and the one with
@@ -76,7 +78,8 @@ def predict(problem, guess, extrapolated=None, linear_kind="auto", project=None)
         extrapolated = problem.start(extrapolated)
         r_plain, r_extrapolated = _residual_norm(problem, plain), _residual_norm(problem, extrapolated)
         moving = np.any(extrapolated != plain)  # (equal: no velocity yet)
-        if r_extrapolated < r_plain or (moving and r_extrapolated < EXTRAPOLATED_WITHIN * r_plain):
+        within = 1.0 if classical else EXTRAPOLATED_WITHIN
+        if r_extrapolated < r_plain or (moving and r_extrapolated < within * r_plain):
             log.debug("predictor: extrapolated |R| %.3e (plain %.3e)", r_extrapolated, r_plain)
             return extrapolated
     # here the extrapolated start is no better than the plain one, and a small residual of the
@@ -121,7 +124,7 @@ def _linear_predictor(problem, guess, plain, linear_kind):
     return z
 
 
-def solve(problem, z0, options):
+def solve(problem, z0, options, *, classical=False):
     """Solve ``problem`` from ``z0`` (prescribed values already set in ``z0``).
 
     ``problem`` provides ``evaluate(z, tangent)``, ``residual(ev, z)``,
@@ -136,7 +139,11 @@ def solve(problem, z0, options):
     taken when it lowers ``|R|``; otherwise the line search runs along the
     plain correction (a descent direction for ``|R|``, which the other need
     not be), and the contact-exact step is still taken if its ``|R|`` is
-    below the one the search found.
+    below the one the search found. The line search tries the full step
+    first (:func:`_line_search`).
+
+    ``classical``: the plain correction only, and the line search from the
+    last accepted length alone; the substep controller's second attempt.
     """
     z = z0.copy()
     history = []
@@ -159,10 +166,13 @@ def solve(problem, z0, options):
         if rnorm <= tol and (it == 0 or last_du <= small or _next_correction(history, last_du) <= small):
             return NewtonResult(z, ev, True, it, history)
         if it == limit:
-            # an iteration that is converging fast is not cut off at the limit (up to twice it):
-            # halving the step there would throw away the work that is about to succeed
+            # an iteration that is converging fast, or still halving its residual every ten
+            # iterations, is not cut off at the limit (up to twice it): halving the step there would
+            # throw away the work that is about to succeed, and where the residual to remove is the
+            # remeshing's (it does not shrink with the step) a shorter step needs as many iterations
             fast = len(history) >= 2 and history[-1] < 0.1 * history[-2]
-            if fast and limit < 2 * options.max_iterations:
+            steady = len(history) > PROGRESS_SPAN and history[-1] < 0.5 * history[-1 - PROGRESS_SPAN]
+            if (fast or steady) and limit < 2 * options.max_iterations:
                 limit += 1
             else:
                 break
@@ -172,7 +182,11 @@ def solve(problem, z0, options):
         probe_matrix(K, -R[free])
         try:
             with phase("linear_solve"):
-                exact, plain = condensed_direction(problem, z, -R[free], linear.factorize(K, options.linear))
+                factorised = linear.factorize(K, options.linear)
+                if classical:
+                    exact = plain = factorised(-R[free])
+                else:
+                    exact, plain = condensed_direction(problem, z, -R[free], factorised)
         except RuntimeError as exc:  # singular factorisation
             return NewtonResult(z, ev, False, it, history, f"linear solve failed: {exc}")
         dz = np.zeros_like(z)
@@ -185,7 +199,7 @@ def solve(problem, z0, options):
             z_new, ev, R, rnorm = contact_exact
             z, last_du, first = z_new, _max_displacement(problem, z_new - z), 1.0
             continue
-        z_new, ev, R, rnorm, step = _line_search(problem, z, dz, rnorm, options, first)
+        z_new, ev, R, rnorm, step = _line_search(problem, z, dz, rnorm, options, first, full_first=not classical)
         if contact_exact is not None and (ev is None or contact_exact[3] < rnorm):
             log.debug("contact-exact step, below the line search's |R| %.3e: |R| %.3e", rnorm, contact_exact[3])
             z_new, ev, R, rnorm = contact_exact
@@ -227,7 +241,7 @@ def _full_step(problem, z, free, correction):
     return (trial, ev, R, rn) if np.isfinite(rn) else None
 
 
-def _line_search(problem, z, dz, rnorm, options, first=1.0):
+def _line_search(problem, z, dz, rnorm, options, first=1.0, full_first=True):
     """Choose the step length along the Newton direction ``dz``.
 
     ``admissible``: take the full step, halving it only while the trial is
@@ -264,7 +278,8 @@ def _line_search(problem, z, dz, rnorm, options, first=1.0):
     steps = [first * 0.5**k for k in range(11 if kind != "none" else 1)]
     if first < 1.0:
         steps += [first * 0.5**k for k in range(11, 14)]  # as short as a search from 1 reaches
-        steps = [1.0] + steps  # but the full step first: once the active sets settle it is the one taken
+        if full_first:  # once the active sets settle the full step is the one taken
+            steps = [1.0] + steps
     best = None
     for s in steps:
         trial = z + s * dz

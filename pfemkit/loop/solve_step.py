@@ -58,8 +58,14 @@ class StepOutcome:
     support_work: float = 0.0  # N mm / mm over the (sub)step
 
 
-def solve_step(parts: Parts, particles: Particles, triangles: np.ndarray, t0: float, t1: float) -> StepOutcome:
-    """Advance ``particles`` from ``t0`` to ``t1`` on ``triangles``, or raise :class:`StepFailed`."""
+def solve_step(
+    parts: Parts, particles: Particles, triangles: np.ndarray, t0: float, t1: float, *, classical: bool = False
+) -> StepOutcome:
+    """Advance ``particles`` from ``t0`` to ``t1`` on ``triangles``, or raise :class:`StepFailed`.
+
+    ``classical`` solves with the plain Newton of :func:`pfemkit.fem.newton.solve` (the substep
+    controller's second attempt at a substep, :mod:`pfemkit.loop.substeps`).
+    """
     start = clock.perf_counter()
     scene = parts.scene
     active = np.unique(triangles)
@@ -87,9 +93,14 @@ def solve_step(parts: Parts, particles: Particles, triangles: np.ndarray, t0: fl
             start_guess = system.initial_guess(particles.pressure[active])
             extrapolated = _extrapolated(parts, start_guess, x_n, velocity, dt)
             guess = newton.predict(
-                problem, start_guess, extrapolated, scene.solver.linear, project=_out_of_tool(parts, x_n)
+                problem,
+                start_guess,
+                extrapolated,
+                scene.solver.linear,
+                project=_out_of_tool(parts, x_n),
+                classical=classical,
             )
-        result = newton.solve(problem, problem.start(guess), scene.solver)
+        result = newton.solve(problem, problem.start(guess), scene.solver, classical=classical)
         tally["iterations"] += result.iterations
         tally["residuals"] += result.residuals
         log.info(

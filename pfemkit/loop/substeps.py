@@ -22,7 +22,11 @@ log = logging.getLogger(__name__)
 def advance(solve, particles, triangles, t0, t1, options):
     """Advance over ``[t0, t1]`` in substeps; return ``(outcome, cutbacks)``.
 
-    A substep that fails is retried with half the length, down to the floor
+    A substep that fails is tried again at the same length with the classical
+    Newton (``solve(..., classical=True)``: the plain linearised correction,
+    the line search from the last accepted length, the extrapolated start
+    only when its residual is the smaller), and if that fails too, with half
+    the length, down to the floor
     ``(t1 - t0) / 2**options.max_cutbacks``; after two easy substeps in a row
     (at most half of ``options.max_iterations`` each) the length doubles
     again, up to the step. The substeps keep the step's mesh: its
@@ -35,16 +39,20 @@ def advance(solve, particles, triangles, t0, t1, options):
     floor = (t1 - t0) / 2**options.max_cutbacks
     easy_iterations = options.max_iterations // 2
     parts, cutbacks, wasted, failed_iterations = [], 0, 0.0, 0
-    t, h, easy, current = t0, t1 - t0, 0, particles
+    t, h, easy, current, classical = t0, t1 - t0, 0, particles, False
     with PhaseTimer() as timer:  # failed attempts' phases count too
         while t1 - t > 1e-9 * (t1 - t0):
             h = min(h, t1 - t)
             attempt = clock.perf_counter()
             try:
-                outcome = solve(current, triangles, t, t + h)
+                outcome = solve(current, triangles, t, t + h, classical=classical)
             except StepFailed as exc:
                 wasted += clock.perf_counter() - attempt  # a failed solve counts as solve time
                 failed_iterations += exc.iterations
+                if not classical:
+                    log.info("t=%.6g: %s; trying the substep again with the classical Newton", t, exc)
+                    classical = True
+                    continue
                 if h <= floor * (1.0 + 1e-9):
                     raise StepFailed(
                         f"{exc} in substep t = {t:.6g} .. {t + h:.6g} (dt {h:.3g} is the floor, "
@@ -52,10 +60,10 @@ def advance(solve, particles, triangles, t0, t1, options):
                         failed_iterations,
                     ) from None
                 log.warning("t=%.6g: %s; cutting the substep to dt = %.3g", t, exc, h / 2)
-                h, easy, cutbacks = h / 2, 0, cutbacks + 1
+                h, easy, cutbacks, classical = h / 2, 0, cutbacks + 1, False
                 continue
             parts.append((h, outcome))
-            t, current = t + h, outcome.particles
+            t, current, classical = t + h, outcome.particles, False
             easy = easy + 1 if outcome.iterations <= easy_iterations else 0
             if easy >= 2 and h < t1 - t0:
                 h, easy = 2 * h, 0
