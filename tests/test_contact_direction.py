@@ -8,6 +8,7 @@ semi-smooth iteration under test.
 import itertools
 
 import numpy as np
+import pytest
 import scipy.sparse as sp
 
 from pfemkit.fem import linear
@@ -89,3 +90,37 @@ def test_a_correction_along_which_the_contact_stays_linear_is_the_plain_one():
     R = -problem.load
     exact, plain = condensed_direction(problem, np.zeros(problem.n_u), -R, linear.factorize(sp.csc_matrix(K)))
     assert exact is plain
+
+
+@pytest.mark.slow
+def test_the_contact_exact_newton_takes_fewer_iterations_to_the_same_cut(monkeypatch):
+    """60 steps of the README main job with and without the contact-exact correction.
+
+    Measured: 406 against 445 Newton iterations (the whole run: 913 against 1018), forces
+    equal to the last digit. Each step converges to the same solution, so the forces must
+    agree to the Newton tolerance; the iterations must fall by 5 % at least, or the
+    correction has stopped doing its work.
+    """
+    import os
+
+    import pfemkit
+    from pfemkit.strategies import node_to_surface
+
+    scene = pfemkit.load_scene(
+        os.path.join(os.path.dirname(__file__), "..", "examples", "cutting_pfem_alpha1.toml"),
+        ["time.steps=60", "time.t_end=0.6", "output.vtk=false"],
+    )
+    exact = pfemkit.simulate(scene).history
+    original = node_to_surface._NodeToSurfaceStep.__init__
+
+    def without_candidates(self, **kwargs):
+        original(self, **kwargs)
+        self.candidates = None  # what a contact plugin that names none gets: the plain correction
+
+    monkeypatch.setattr(node_to_surface._NodeToSurfaceStep, "__init__", without_candidates)
+    plain = pfemkit.simulate(scene).history
+    peak = np.abs(plain["tool_force_x"]).max()
+    np.testing.assert_allclose(exact["tool_force_x"], plain["tool_force_x"], atol=1e-8 * peak)
+    np.testing.assert_allclose(exact["tool_force_y"], plain["tool_force_y"], atol=1e-8 * peak)
+    spent = lambda h: float((h["newton_iterations"] + h["newton_failed"]).sum())  # noqa: E731
+    assert spent(exact) <= 0.95 * spent(plain), (spent(exact), spent(plain))
