@@ -96,10 +96,10 @@ def test_a_correction_along_which_the_contact_stays_linear_is_the_plain_one():
 def test_the_contact_exact_newton_takes_fewer_iterations_to_the_same_cut(monkeypatch):
     """60 steps of the README main job with and without the contact-exact correction.
 
-    Measured: 406 against 445 Newton iterations (the whole run: 913 against 1018), forces
-    equal to the last digit. Each step converges to the same solution, so the forces must
-    agree to the Newton tolerance; the iterations must fall by 5 % at least, or the
-    correction has stopped doing its work.
+    Measured: 379 against 384 Newton iterations (406 against 445 before particles on the
+    outline entered the tangent, node_to_surface.ZERO_GAP), forces equal to the last digit.
+    Each step converges to the same solution, so the forces must agree to the Newton
+    tolerance, and the contact-exact correction must not cost iterations.
     """
     import os
 
@@ -123,4 +123,4 @@ def test_the_contact_exact_newton_takes_fewer_iterations_to_the_same_cut(monkeyp
     np.testing.assert_allclose(exact["tool_force_x"], plain["tool_force_x"], atol=1e-8 * peak)
     np.testing.assert_allclose(exact["tool_force_y"], plain["tool_force_y"], atol=1e-8 * peak)
     spent = lambda h: float((h["newton_iterations"] + h["newton_failed"]).sum())  # noqa: E731
-    assert spent(exact) <= 0.95 * spent(plain), (spent(exact), spent(plain))
+    assert spent(exact) <= spent(plain), (spent(exact), spent(plain))

@@ -38,6 +38,9 @@ from ..errors import StepFailed
 from ..options import finite_number, one_of, positive_integer
 from .base import CloudScale, ContactModel, ContactReport, ContactStep
 
+# a gap below this fraction of h counts as contact in the tangent (not in the force)
+ZERO_GAP = 1e-9
+
 
 class NodeToSurface(ContactModel):
     """Penalty or augmented-Lagrangian normal contact, optional Coulomb friction (``node-to-surface``).
@@ -110,7 +113,12 @@ class _NodeToSurfaceStep(ContactStep):
         if len(self.nodes) == 0:
             return f, (np.zeros(0, int), np.zeros(0, int), np.zeros(0))
         near, fn = self._normal_force(x)
-        active = fn > 0.0
+        # a particle on the outline (put there by the predictor, d = 0 to round-off) is in the
+        # tangent with the penalty's stiffness: at the kink of max(0, -k d) the active branch is a
+        # valid generalised derivative, and without it the correction drives such a particle
+        # freely into the tool (README main job: 5.9 against 6.3 iterations a step)
+        active = fn > -ZERO_GAP * self.k * self.h
+        fn = np.maximum(fn, 0.0)
         nodes, n, fn = self.nodes[active], near.normal[active], fn[active]
         force = fn[:, None] * n
         # d f / d x = -k n (x) n for the normal part
