@@ -187,6 +187,7 @@ def solve(problem, z0, options, *, classical=False):
                     exact = plain = factorised(-R[free])
                 else:
                     exact, plain = condensed_direction(problem, z, -R[free], factorised)
+                del factorised  # the factors are not kept through the line search (peak memory)
         except RuntimeError as exc:  # singular factorisation
             return NewtonResult(z, ev, False, it, history, f"linear solve failed: {exc}")
         dz = np.zeros_like(z)
