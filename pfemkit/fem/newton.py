@@ -25,9 +25,9 @@ from .contact_direction import condensed_direction
 log = logging.getLogger(__name__)
 
 # the extrapolated start is kept unless its residual exceeds the plain start's this many times:
-# its |R| is above the linear predictor's in about a third of the steps of a cut, yet Newton
+# its |R| is above the plain start's in about a third of the steps of a cut, yet Newton
 # converges from it in fewer iterations, because its particles move as the body did and its
-# contact is the last step's (README main job: 6.3 iterations a step against 10.3, docs/formulation.md)
+# contact is the last step's (README main job: 6.3 iterations a step against 9.7, docs/formulation.md)
 EXTRAPOLATED_WITHIN = 10.0
 # iterations over which a solve past its limit must halve its residual to go on
 PROGRESS_SPAN = 10
@@ -268,7 +268,7 @@ def _line_search(problem, z, dz, rnorm, options, first=1.0, full_first=True):
     halvings from 1 each time. The full step is tried first all the same:
     once the active sets have settled it is accepted at once, where
     lengthening from a short step would cost four or five iterations
-    (measured on the README main job: 6.9 against 6.3 iterations a step).
+    (measured on the README main job: 7.1 against 6.3 iterations a step).
 
     The full step is evaluated with its tangent, since near the solution it
     is the one taken; shorter trials are evaluated without (a complex-step
