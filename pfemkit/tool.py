@@ -37,8 +37,17 @@ class Closest:
 class RigidTool:
     """A fixed convex polygon (counter-clockwise ``vertices (V, 2)``)."""
 
-    def __init__(self, vertices, *, rake_angle, clearance_angle, edge_radius, depth_of_cut):
+    EDGE_CONTACTS = ("chords", "arc")
+
+    def __init__(
+        self, vertices, *, rake_angle, clearance_angle, edge_radius, depth_of_cut, edge_arc=None, edge_contact="chords"
+    ):
         v = np.asarray(vertices, dtype=float)
+        # (centre (2,), radius, first vertex, last vertex) of the rounded edge in the outline, or None
+        self.edge_arc = edge_arc
+        if edge_contact not in self.EDGE_CONTACTS:
+            raise ValueError(f"edge_contact must be one of {', '.join(self.EDGE_CONTACTS)}, got {edge_contact!r}")
+        self.edge_contact = edge_contact
         self.vertices = v
         self.rake_angle = rake_angle
         self.clearance_angle = clearance_angle
@@ -67,6 +76,7 @@ class RigidTool:
         height,
         flank_length,
         arc_segments=8,
+        edge_contact="chords",
     ):
         """Build the tool from its angles, edge radius and placement (see the module docstring)."""
         g, c = math.radians(rake_angle), math.radians(clearance_angle)
@@ -105,13 +115,17 @@ class RigidTool:
         outline = [rake_top, *arc, flank_end]
         if np.linalg.norm(corner - flank_end) > 0 and np.linalg.norm(corner - rake_top) > 0:
             outline.append(corner)
-        vertices = np.array(outline) - lowest + np.array([edge_x, top - depth_of_cut])
+        shift = np.array([edge_x, top - depth_of_cut]) - lowest
+        vertices = np.array(outline) + shift
+        edge_arc = (centre + shift, float(edge_radius), 1, len(arc)) if edge_radius > 0 else None
         return cls(
             vertices,
             rake_angle=rake_angle,
             clearance_angle=clearance_angle,
             edge_radius=edge_radius,
             depth_of_cut=depth_of_cut,
+            edge_arc=edge_arc,
+            edge_contact=edge_contact,
         )
 
     @property
@@ -135,31 +149,89 @@ class RigidTool:
     def closest(self, points: np.ndarray) -> Closest:
         """Signed distance, closest point and outward normal for ``points (n, 2)``."""
         p = np.asarray(points, dtype=float)
-        rel = p[:, None, :] - self._a[None, :, :]  # (n, S, 2)
-        t = np.clip(np.einsum("nsk,sk->ns", rel, self._d) / np.einsum("sk,sk->s", self._d, self._d), 0.0, 1.0)
-        foot = self._a[None] + t[..., None] * self._d[None]
+        return self._closest(p, np.arange(len(self._a)), self.contains(p))
+
+    def _closest(self, p, segments, inside):
+        """:meth:`closest` against the outline ``segments`` only, with ``inside`` given."""
+        a, dv = self._a[segments], self._d[segments]
+        rel = p[:, None, :] - a[None, :, :]  # (n, S, 2)
+        t = np.clip(np.einsum("nsk,sk->ns", rel, dv) / np.einsum("sk,sk->s", dv, dv), 0.0, 1.0)
+        foot = a[None] + t[..., None] * dv[None]
         gap = p[:, None, :] - foot
         dist = np.linalg.norm(gap, axis=2)
         k = np.argmin(dist, axis=1)
         rows = np.arange(len(p))
         d = dist[rows, k]
-        inside = self.contains(p)
-        face = self._normal[k]
+        face = self._normal[segments][k]
         with np.errstate(divide="ignore", invalid="ignore"):
             direction = gap[rows, k] / d[:, None]
         direction = np.where(inside[:, None], -direction, direction)
         # on a face (or exactly on the outline) the face normal is the exact gradient of the distance
         on_face = (t[rows, k] > 0.0) & (t[rows, k] < 1.0) | (d <= 1e-14 * self.size)
         normal = np.where(on_face[:, None], face, direction)
-        return Closest(np.where(inside, -d, d), foot[rows, k], normal, k)
+        return Closest(np.where(inside, -d, d), foot[rows, k], normal, segments[k])
+
+    def contact_closest(self, points: np.ndarray) -> tuple[Closest, np.ndarray]:
+        """``(closest, curvature)`` on the outline contact sees: :meth:`smooth_closest` with
+        ``edge_contact = "arc"``, the polygon (curvature 0) with ``"chords"``."""
+        if self.edge_contact == "arc":
+            return self.smooth_closest(points)
+        return self.closest(points), np.zeros(len(points))
+
+    def smooth_closest(self, points: np.ndarray) -> tuple[Closest, np.ndarray]:
+        """:meth:`closest` with the rounded edge as its true arc, and the outline's curvature there.
+
+        The polygon's chords of the edge's arc give a normal that jumps where
+        the closest chord changes, and so a contact force that jumps with it
+        inside the tool, where a penalty acts. Here the chords are replaced by
+        the circle they approximate: a point seen from the arc's centre within
+        the arc's angle is at ``d = |x - c| - r`` along ``n = (x - c) / |x - c|``;
+        every other point is measured against the outline's other segments,
+        which meet the circle with a common tangent, so distance, normal and
+        force are continuous round the edge. ``curvature`` is ``1 / |x - c|`` on
+        the arc, ``1 / d`` off a vertex outside (the normal turns about it), 0
+        on a flat face; the normal's derivative is ``curvature (1 - n n)``.
+        """
+        p = np.asarray(points, dtype=float)
+        curvature = np.zeros(len(p))
+        if self.edge_arc is None:
+            near = self.closest(p)
+        else:
+            centre, radius, first, last = self.edge_arc
+            rel = p - centre
+            rho = np.linalg.norm(rel, axis=1)
+            a, b = self.vertices[first] - centre, self.vertices[last] - centre
+            in_sector = (a[0] * rel[:, 1] - a[1] * rel[:, 0] >= 0.0) & (rel[:, 0] * b[1] - rel[:, 1] * b[0] >= 0.0)
+            inside = self.contains(p) | (in_sector & (rho < radius))
+            chords = np.arange(first, last)
+            others = np.setdiff1d(np.arange(len(self._a)), chords)
+            near = self._closest(p, others, inside)
+            arc_distance = np.where(in_sector, np.abs(rho - radius), np.inf)
+            on_arc = arc_distance < np.abs(near.signed_distance)
+            if np.any(on_arc):
+                n = rel[on_arc] / rho[on_arc, None]
+                distance, point, normal = near.signed_distance.copy(), near.point.copy(), near.normal.copy()
+                distance[on_arc] = rho[on_arc] - radius
+                point[on_arc] = centre + radius * n
+                normal[on_arc] = n
+                segment = near.segment.copy()
+                segment[on_arc] = self.closest(p[on_arc]).segment
+                curvature[on_arc] = 1.0 / rho[on_arc]
+                near = Closest(distance, point, normal, segment)
+        if len(p):
+            at_vertex = np.min(np.linalg.norm(near.point[:, None, :] - self.vertices[None], axis=2), axis=1)
+            turning = (at_vertex <= 1e-12 * self.size) & (near.signed_distance > 0) & (curvature == 0)
+            curvature[turning] = 1.0 / near.signed_distance[turning]
+        return near, curvature
 
     def pushed_out(self, points: np.ndarray, clearance: float = 0.0) -> np.ndarray:
-        """``points`` with those inside the tool moved onto its outline (plus ``clearance`` outward)."""
+        """``points`` with those inside the tool moved onto the outline contact sees (plus ``clearance`` outward)."""
         p = np.array(points, dtype=float)
-        inside = self.contains(p)
-        if np.any(inside):
-            near = self.closest(p[inside])
-            p[inside] = near.point + clearance * near.normal
+        if len(p) == 0:
+            return p
+        near = self.contact_closest(p)[0]  # with "arc", also the slivers between the chords and the arc
+        inside = near.signed_distance < 0.0
+        p[inside] = near.point[inside] + clearance * near.normal[inside]
         return p
 
     def contains(self, points: np.ndarray) -> np.ndarray:

@@ -64,6 +64,7 @@ def read_tool(reader, domain):
         height = reader.number("height", gt=0.0, default=6.0 * depth)
         flank = reader.number("flank_length", gt=0.0, default=3.0 * depth)
         segments = reader.integer("arc_segments", ge=1, le=200, default=8)
+        edge_contact = reader.string("edge_contact", default="chords", choices=RigidTool.EDGE_CONTACTS)
         edge_x = reader.number("edge_x")
         if radius >= min(height, flank):
             reader.fail_key("edge_radius", f"{radius:g} must be smaller than the rake height and the flank length")
@@ -78,6 +79,7 @@ def read_tool(reader, domain):
                 height=height,
                 flank_length=flank,
                 arc_segments=segments,
+                edge_contact=edge_contact,
             )
         except ValueError as exc:
             if str(exc).startswith("edge_radius"):

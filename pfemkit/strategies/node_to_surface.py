@@ -27,7 +27,10 @@ a stiff viscous stick. The tool is fixed, so the slip is the particle's own
 tangential motion.
 
 The force tangent ``df/dx`` is exact for a particle on a face; at a vertex
-of the outline the change of normal is neglected.
+of the polygon the change of normal is neglected. With the tool's
+``edge_contact = "arc"`` the rounded edge is measured as its circle
+(:meth:`~pfemkit.tool.RigidTool.smooth_closest`) and the tangent includes the
+normal's turning, ``f_N kappa (1 - n n)``.
 """
 
 from __future__ import annotations
@@ -103,26 +106,27 @@ class _NodeToSurfaceStep(ContactStep):
 
     def _normal_force(self, x):
         xc = x[self.nodes]
-        near = self.tool.closest(xc)
+        near, curvature = self.tool.contact_closest(xc)
         fn = self.multipliers + self.k * (-near.signed_distance)
-        return near, fn
+        return near, fn, curvature
 
     def forces(self, x):
         """Forces on the candidates' dofs at positions ``x`` and their ``df/dx`` triplets."""
         f = np.zeros(self.n_dofs)
         if len(self.nodes) == 0:
             return f, (np.zeros(0, int), np.zeros(0, int), np.zeros(0))
-        near, fn = self._normal_force(x)
+        near, fn, curvature = self._normal_force(x)
         # a particle on the outline (put there by the predictor, d = 0 to round-off) is in the
         # tangent with the penalty's stiffness: at the kink of max(0, -k d) the active branch is a
         # valid generalised derivative, and without it the correction drives such a particle
         # freely into the tool (README main job: 5.9 against 6.3 iterations a step)
         active = fn > -ZERO_GAP * self.k * self.h
         fn = np.maximum(fn, 0.0)
-        nodes, n, fn = self.nodes[active], near.normal[active], fn[active]
+        nodes, n, fn, kappa = self.nodes[active], near.normal[active], fn[active], curvature[active]
         force = fn[:, None] * n
-        # d f / d x = -k n (x) n for the normal part
-        jac = -self.k * np.einsum("ni,nj->nij", n, n)
+        # d f / d x = -k n (x) n + f_N kappa (1 - n n): the normal turns with a curved outline
+        t_ = np.column_stack([-n[:, 1], n[:, 0]])
+        jac = -self.k * np.einsum("ni,nj->nij", n, n) + (fn * kappa)[:, None, None] * np.einsum("ni,nj->nij", t_, t_)
         mu = self.model.friction
         if mu > 0.0:
             t = np.column_stack([-n[:, 1], n[:, 0]])
@@ -161,7 +165,7 @@ class _NodeToSurfaceStep(ContactStep):
         """Largest penetration ``max(-d)`` of a candidate (0 if none penetrates)."""
         if len(self.nodes) == 0:
             return 0.0
-        return float(max(0.0, -self.tool.closest(x[self.nodes]).signed_distance.min()))
+        return float(max(0.0, -self.tool.contact_closest(x[self.nodes])[0].signed_distance.min()))
 
     def augmented(self, x):
         """Uzawa update ``lambda <- max(0, lambda + k g)``, or ``None`` when penetration is within tolerance."""
@@ -170,7 +174,7 @@ class _NodeToSurfaceStep(ContactStep):
             return None
         if self.penetration(x) <= m.penetration_tolerance * self.h:
             return None
-        _, fn = self._normal_force(x)
+        _, fn, _ = self._normal_force(x)
         return _NodeToSurfaceStep(
             model=m,
             tool=self.tool,
