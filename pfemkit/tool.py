@@ -227,11 +227,15 @@ class RigidTool:
     def pushed_out(self, points: np.ndarray, clearance: float = 0.0) -> np.ndarray:
         """``points`` with those inside the tool moved onto the outline contact sees (plus ``clearance`` outward)."""
         p = np.array(points, dtype=float)
-        if len(p) == 0:
-            return p
-        near = self.contact_closest(p)[0]  # with "arc", also the slivers between the chords and the arc
-        inside = near.signed_distance < 0.0
-        p[inside] = near.point[inside] + clearance * near.normal[inside]
+        inside = self.contains(p)
+        if self.edge_contact == "arc" and self.edge_arc is not None and len(p):
+            # also the slivers between the edge's chords and its arc, which contact sees as inside
+            inside |= np.linalg.norm(p - self.edge_arc[0], axis=1) < self.edge_arc[1]
+        if np.any(inside):
+            near = self.contact_closest(p[inside])[0]
+            move = near.signed_distance < 0.0
+            rows = np.flatnonzero(inside)[move]
+            p[rows] = near.point[move] + clearance * near.normal[move]
         return p
 
     def contains(self, points: np.ndarray) -> np.ndarray:

@@ -35,3 +35,14 @@ def steel():
 def rng(seed=0):
     """Deterministic generator."""
     return np.random.default_rng(seed)
+
+
+def central_differences(forces, x, eps):
+    """``d forces / d x`` by central differences: ``forces(x (n, 2)) -> (2n,)``, returned ``(2n, 2n)``."""
+    m = x.size
+    out = np.zeros((m, m))
+    for k in range(m):
+        dx = np.zeros(m)
+        dx[k] = eps
+        out[:, k] = (forces(x + dx.reshape(x.shape)) - forces(x - dx.reshape(x.shape))) / (2 * eps)
+    return out

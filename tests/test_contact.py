@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from conftest import central_differences
 
 import pfemkit
 from pfemkit.strategies import CloudScale
@@ -22,14 +23,7 @@ def test_contact_tangent_matches_finite_differences(friction):
     f, (rows, cols, vals) = step.forces(x)
     jac = np.zeros((8, 8))
     np.add.at(jac, (rows, cols), vals)
-    fd = np.zeros((8, 8))
-    eps = 1e-7
-    for k in range(8):
-        dx = np.zeros(8)
-        dx[k] = eps
-        fp = step.forces(x + dx.reshape(-1, 2))[0]
-        fm = step.forces(x - dx.reshape(-1, 2))[0]
-        fd[:, k] = (fp - fm) / (2 * eps)
+    fd = central_differences(lambda y: step.forces(y)[0], x, 1e-7)
     assert np.abs(jac - fd).max() < 1e-5 * np.abs(fd).max()
     # normal force: k * penetration along the outward normal (up for the top face)
     assert f[1] == pytest.approx(10.0 * 1000.0 * 0.01, rel=1e-12)

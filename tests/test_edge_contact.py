@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import central_differences
 
 import pfemkit
 from pfemkit.strategies import CloudScale
@@ -67,12 +68,7 @@ def test_contact_tangent_on_the_arc_matches_finite_differences():
     f, (rows, cols, vals) = step.forces(x)
     jac = np.zeros((8, 8))
     np.add.at(jac, (rows, cols), vals)
-    fd = np.zeros((8, 8))
-    eps = 1e-8
-    for k in range(8):
-        dx = np.zeros(8)
-        dx[k] = eps
-        fd[:, k] = (step.forces(x + dx.reshape(-1, 2))[0] - step.forces(x - dx.reshape(-1, 2))[0]) / (2 * eps)
+    fd = central_differences(lambda y: step.forces(y)[0], x, 1e-8)
     assert np.abs(jac - fd).max() < 1e-6 * np.abs(fd).max()
     # without the normal's turning, -k n n alone, the tangent is off by f_N / rho: the check can tell
     normals = tool.contact_closest(x)[0].normal
