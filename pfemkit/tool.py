@@ -149,10 +149,10 @@ class RigidTool:
     def closest(self, points: np.ndarray) -> Closest:
         """Signed distance, closest point and outward normal for ``points (n, 2)``."""
         p = np.asarray(points, dtype=float)
-        return self._closest(p, np.arange(len(self._a)), self.contains(p))
+        return self.closest_on_segments(p, np.arange(len(self._a)), self.contains(p))
 
-    def _closest(self, p, segments, inside):
-        """:meth:`closest` against the outline ``segments`` only, with ``inside`` given."""
+    def closest_on_segments(self, p, segments, inside):
+        """:meth:`closest` against the outline segments ``segments`` (indices) only, with ``inside`` (a mask) given."""
         a, dv = self._a[segments], self._d[segments]
         rel = p[:, None, :] - a[None, :, :]  # (n, S, 2)
         t = np.clip(np.einsum("nsk,sk->ns", rel, dv) / np.einsum("sk,sk->s", dv, dv), 0.0, 1.0)
@@ -192,37 +192,9 @@ class RigidTool:
         the arc, ``1 / d`` off a vertex outside (the normal turns about it), 0
         on a flat face; the normal's derivative is ``curvature (1 - n n)``.
         """
-        p = np.asarray(points, dtype=float)
-        curvature = np.zeros(len(p))
-        if self.edge_arc is None:
-            near = self.closest(p)
-        else:
-            centre, radius, first, last = self.edge_arc
-            rel = p - centre
-            rho = np.linalg.norm(rel, axis=1)
-            a, b = self.vertices[first] - centre, self.vertices[last] - centre
-            in_sector = (a[0] * rel[:, 1] - a[1] * rel[:, 0] >= 0.0) & (rel[:, 0] * b[1] - rel[:, 1] * b[0] >= 0.0)
-            inside = self.contains(p) | (in_sector & (rho < radius))
-            chords = np.arange(first, last)
-            others = np.setdiff1d(np.arange(len(self._a)), chords)
-            near = self._closest(p, others, inside)
-            arc_distance = np.where(in_sector, np.abs(rho - radius), np.inf)
-            on_arc = arc_distance < np.abs(near.signed_distance)
-            if np.any(on_arc):
-                n = rel[on_arc] / rho[on_arc, None]
-                distance, point, normal = near.signed_distance.copy(), near.point.copy(), near.normal.copy()
-                distance[on_arc] = rho[on_arc] - radius
-                point[on_arc] = centre + radius * n
-                normal[on_arc] = n
-                segment = near.segment.copy()
-                segment[on_arc] = self.closest(p[on_arc]).segment
-                curvature[on_arc] = 1.0 / rho[on_arc]
-                near = Closest(distance, point, normal, segment)
-        if len(p):
-            at_vertex = np.min(np.linalg.norm(near.point[:, None, :] - self.vertices[None], axis=2), axis=1)
-            turning = (at_vertex <= 1e-12 * self.size) & (near.signed_distance > 0) & (curvature == 0)
-            curvature[turning] = 1.0 / near.signed_distance[turning]
-        return near, curvature
+        from .edge_arc import arc_closest
+
+        return arc_closest(self, points)
 
     def pushed_out(self, points: np.ndarray, clearance: float = 0.0) -> np.ndarray:
         """``points`` with those inside the tool moved onto the outline contact sees (plus ``clearance`` outward)."""

@@ -21,6 +21,7 @@ from ..errors import InadmissibleState
 from ..timing import phase, probe_matrix
 from . import linear
 from .contact_direction import condensed_direction
+from .line_search import line_search, residual_norm
 
 log = logging.getLogger(__name__)
 
@@ -43,11 +44,6 @@ class NewtonResult:
     iterations: int
     residuals: list = field(default_factory=list)
     reason: str = ""
-
-
-def _norm(problem, ev, z):
-    r = problem.residual(ev, z)
-    return r, float(np.linalg.norm(r[problem.free]))
 
 
 def predict(problem, guess, extrapolated=None, linear_kind="auto", project=None, *, classical=False):
@@ -76,7 +72,7 @@ def predict(problem, guess, extrapolated=None, linear_kind="auto", project=None,
         # in steady motion the last step's velocity is the better guess; the linear
         # predictor (one more factorisation) is only computed when it is not
         extrapolated = problem.start(extrapolated)
-        r_plain, r_extrapolated = _residual_norm(problem, plain), _residual_norm(problem, extrapolated)
+        r_plain, r_extrapolated = _start_residual(problem, plain), _start_residual(problem, extrapolated)
         moving = np.any(extrapolated != plain)  # (equal: no velocity yet)
         within = 1.0 if classical else EXTRAPOLATED_WITHIN
         if r_extrapolated < r_plain or (moving and r_extrapolated < within * r_plain):
@@ -85,22 +81,22 @@ def predict(problem, guess, extrapolated=None, linear_kind="auto", project=None,
     # here the extrapolated start is no better than the plain one, and a small residual of the
     # plain start is misleading (all the motion sits in one layer of elements): not a candidate
     linear = _linear_predictor(problem, guess, plain, linear_kind)
-    r_linear = _residual_norm(problem, linear)  # also the admissibility check
+    r_linear = _start_residual(problem, linear)  # also the admissibility check
     if not np.isfinite(r_linear):
-        linear, r_linear = plain, _residual_norm(problem, plain)
+        linear, r_linear = plain, _start_residual(problem, plain)
     if project is None:
         return linear
     projected = problem.start(project(linear))
     candidates = {"linear": linear, "linear, projected": projected}
-    norms = {"linear": r_linear, "linear, projected": _residual_norm(problem, projected)}
+    norms = {"linear": r_linear, "linear, projected": _start_residual(problem, projected)}
     log.debug("predictor |R|: %s", ", ".join(f"{k} {v:.3e}" for k, v in norms.items()))
     best = min(norms, key=norms.get)
     return candidates[best] if np.isfinite(norms[best]) else plain
 
 
-def _residual_norm(problem, z):
+def _start_residual(problem, z):
     try:
-        return _norm(problem, problem.evaluate(z, tangent=False), z)[1]
+        return residual_norm(problem, problem.evaluate(z, tangent=False), z)[1]
     except InadmissibleState:
         return np.inf
 
@@ -140,7 +136,7 @@ def solve(problem, z0, options, *, classical=False):
     plain correction (a descent direction for ``|R|``, which the other need
     not be), and the contact-exact step is still taken if its ``|R|`` is
     below the one the search found. The line search tries the full step
-    first (:func:`_line_search`).
+    first (:func:`pfemkit.fem.line_search.line_search`).
 
     ``classical``: the plain correction only, and the line search from the
     last accepted length alone; the substep controller's second attempt.
@@ -151,7 +147,7 @@ def solve(problem, z0, options, *, classical=False):
         ev = problem.evaluate(z, tangent=True)
     except InadmissibleState as exc:
         return NewtonResult(z, None, False, 0, history, f"initial state inadmissible: {exc}")
-    R, rnorm = _norm(problem, ev, z)
+    R, rnorm = residual_norm(problem, ev, z)
     last_du, first = np.inf, 1.0
     limit = options.max_iterations
     small = options.increment_tolerance * problem.length
@@ -200,7 +196,7 @@ def solve(problem, z0, options, *, classical=False):
             z_new, ev, R, rnorm = contact_exact
             z, last_du, first = z_new, _max_displacement(problem, z_new - z), 1.0
             continue
-        z_new, ev, R, rnorm, step = _line_search(problem, z, dz, rnorm, options, first, full_first=not classical)
+        z_new, ev, R, rnorm, step = line_search(problem, z, dz, rnorm, options, first, full_first=not classical)
         if contact_exact is not None and (ev is None or contact_exact[3] < rnorm):
             log.debug("contact-exact step, below the line search's |R| %.3e: |R| %.3e", rnorm, contact_exact[3])
             z_new, ev, R, rnorm = contact_exact
@@ -238,73 +234,5 @@ def _full_step(problem, z, free, correction):
         ev = problem.evaluate(trial, tangent=True)
     except InadmissibleState:
         return None
-    R, rn = _norm(problem, ev, trial)
+    R, rn = residual_norm(problem, ev, trial)
     return (trial, ev, R, rn) if np.isfinite(rn) else None
-
-
-def _line_search(problem, z, dz, rnorm, options, first=1.0, full_first=True):
-    """Choose the step length along the Newton direction ``dz``.
-
-    ``admissible``: take the full step, halving it only while the trial is
-    inadmissible (inverted element, NaN). The residual norm is not used as
-    a merit function: for nearly incompressible solids a good Newton step can
-    raise ``|R|`` by orders of magnitude (the ``kappa det(grad du)`` term)
-    before quadratic convergence sets in, and a monotone backtracking would
-    crawl. Genuine divergence is caught by the iteration limit and handled by
-    cutting the step.
-
-    ``residual``: halve (up to 10 times) until ``|R|`` decreases; if no
-    length decreases it, take the admissible one with the smallest ``|R|``.
-    Contact with plastic flow needs this: an active-set change can throw the
-    full step far off, and the admissible rule then cycles.
-
-    ``none``: always the full step.
-
-    With ``residual`` the search tries the full step, then continues from
-    ``first``: four times the last accepted length (capped at 1). An
-    active-set change (a particle reaching the tool, an element yielding)
-    typically admits only a short step, and the next few iterations lengthen
-    it by about a factor of two each; continuing near there saves the
-    halvings from 1 each time. The full step is tried first all the same:
-    once the active sets have settled it is accepted at once, where
-    lengthening from a short step would cost four or five iterations
-    (measured on the README main job: 7.1 against 6.3 iterations a step).
-
-    The full step is evaluated with its tangent, since near the solution it
-    is the one taken; shorter trials are evaluated without (a complex-step
-    tangent costs four stress updates) and the accepted one is evaluated
-    again with it.
-    """
-    kind = options.line_search
-    steps = [first * 0.5**k for k in range(11 if kind != "none" else 1)]
-    if first < 1.0:
-        steps += [first * 0.5**k for k in range(11, 14)]  # as short as a search from 1 reaches
-        if full_first:  # once the active sets settle the full step is the one taken
-            steps = [1.0] + steps
-    best = None
-    for s in steps:
-        trial = z + s * dz
-        try:
-            ev = problem.evaluate(trial, tangent=s == steps[0])
-        except InadmissibleState as exc:
-            log.debug("line search s=%.3g inadmissible: %s", s, exc)
-            continue
-        R, rn = _norm(problem, ev, trial)
-        if not np.isfinite(rn):
-            continue
-        if kind != "residual" or rn < rnorm:
-            if s < 1.0:
-                log.debug("line search accepted s=%.3g", s)
-            return _with_tangent(problem, trial, ev, R, rn, s)
-        if best is None or rn < best[3]:
-            best = (trial, ev, R, rn, s)
-    if best is not None:
-        log.debug("line search: no length decreases |R|; taking s=%.3g", best[4])
-        return _with_tangent(problem, *best)
-    return z, None, None, np.inf, 0.0
-
-
-def _with_tangent(problem, trial, ev, R, rn, s):
-    if ev.tangent is None:
-        ev = problem.evaluate(trial, tangent=True)
-    return trial, ev, R, rn, s
