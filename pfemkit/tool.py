@@ -38,16 +38,21 @@ class RigidTool:
     """A fixed convex polygon (counter-clockwise ``vertices (V, 2)``)."""
 
     EDGE_CONTACTS = ("chords", "arc")
+    BAD_ELEMENTS = ("drop", "move")  # the paper's deletion; deletion with the free node moved onto the tool
 
     def __init__(
-        self, vertices, *, rake_angle, clearance_angle, edge_radius, depth_of_cut, edge_arc=None, edge_contact="chords"
-    ):
+        self, vertices, *, rake_angle, clearance_angle, edge_radius, depth_of_cut, edge_arc=None, edge_contact="chords",
+        bad_elements="drop",
+    ):  # fmt: skip
         v = np.asarray(vertices, dtype=float)
         # (centre (2,), radius, first vertex, last vertex) of the rounded edge in the outline, or None
         self.edge_arc = edge_arc
         if edge_contact not in self.EDGE_CONTACTS:
             raise ValueError(f"edge_contact must be one of {', '.join(self.EDGE_CONTACTS)}, got {edge_contact!r}")
         self.edge_contact = edge_contact
+        if bad_elements not in self.BAD_ELEMENTS:
+            raise ValueError(f"bad_elements must be one of {', '.join(self.BAD_ELEMENTS)}, got {bad_elements!r}")
+        self.bad_elements = bad_elements
         self.vertices = v
         self.rake_angle = rake_angle
         self.clearance_angle = clearance_angle
@@ -76,9 +81,12 @@ class RigidTool:
         height,
         flank_length,
         arc_segments=8,
-        edge_contact="chords",
+        **options,
     ):
-        """Build the tool from its angles, edge radius and placement (see the module docstring)."""
+        """Build the tool from its angles, edge radius and placement (see the module docstring).
+
+        ``options`` (``edge_contact``, ``bad_elements``) go to the constructor.
+        """
         g, c = math.radians(rake_angle), math.radians(clearance_angle)
         wedge = math.pi / 2 - g - c
         if wedge <= math.radians(5.0):
@@ -125,7 +133,7 @@ class RigidTool:
             edge_radius=edge_radius,
             depth_of_cut=depth_of_cut,
             edge_arc=edge_arc,
-            edge_contact=edge_contact,
+            **options,
         )
 
     @property

@@ -177,14 +177,15 @@ def test_a_mesh_piece_cut_loose_from_the_base_is_not_solved():
 
 
 def test_the_area_account_closes_every_step(short_run):
-    """volume - previous volume = area_remeshed - area_dropped - area_detached + area_solve, per step."""
+    """volume - previous volume = area_remeshed - area_dropped - area_detached + area_moved + area_solve, per step."""
     from pfemkit.mesh.topology import triangle_areas
 
     result, _ = short_run
     h = result.history
     start = float(triangle_areas(result.scene.domain.points, result.scene.domain.triangles).sum())
     before = np.concatenate([[start], h["volume"][:-1]])
-    account = h["area_remeshed"] - h["area_dropped"] - h["area_detached"] + h["area_solve"]
+    account = h["area_remeshed"] - h["area_dropped"] - h["area_detached"] + h["area_moved"] + h["area_solve"]
     np.testing.assert_allclose(h["volume"] - before, account, rtol=0, atol=1e-12 * start)
+    assert np.all(h["area_moved"] == 0) and np.all(h["n_moved_onto_tool"] == 0)  # the paper's rule moves nothing
     assert np.all(h["area_dropped_in_tool"] <= h["area_dropped"] + 1e-15)
     assert np.all(h["area_dropped"][h["n_dropped_elements"] == 0] == 0)

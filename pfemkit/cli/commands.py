@@ -177,10 +177,11 @@ def _study(args):
     prepare_output(args.out, True)  # the study keeps its finished runs in it
     handlers = configure_logging(True)
     try:
-        rows, ref = study(args.scene, key.strip(), values, variants, args.out, scheduler=args.scheduler,
-                          workers=args.workers, rerun=args.rerun)  # fmt: skip
+        result = study(args.scene, key.strip(), values, variants, args.out, scheduler=args.scheduler,
+                       workers=args.workers, rerun=args.rerun)  # fmt: skip
     finally:
         remove_handlers(handlers)
+    rows, ref = result.rows, result.reference
     failed = [r for r in rows if not r.get("converged")]
     for r in rows:
         print(
@@ -189,8 +190,26 @@ def _study(args):
             f"err_F={r.get('force_error', float('nan')):.3g} err_sxx={r.get('sigma_error', float('nan')):.3g}"
             + ("" if r.get("converged") else f"  FAILED: {r.get('message')}")
         )
-    print(f"study.csv and work_precision.png in {args.out}" + (f"; {len(failed)} runs failed" if failed else ""))
+    for variant, grids in (result.convergence or {}).items():
+        g = grids.get("cutting_force")
+        if g is not None:
+            print(f"{variant:>6} Fc over {key}: {_convergence_line(g)}")
+    if ref is not None:
+        print(f"force reference: {ref['force_reference']} ({ref['variant']}), Fc = {ref['cutting_force']:.2f} N/mm")
+    print(
+        f"study.csv, convergence.json and work_precision.png in {args.out}"
+        + (f"; {len(failed)} runs failed" if failed else "")
+    )
     return 3 if failed else 0  # a member that did not finish is not a result
+
+
+def _convergence_line(g) -> str:
+    """One line of a quantity's grid convergence for the terminal."""
+    from ..studies.convergence import Behaviour
+
+    if g.behaviour is not Behaviour.MONOTONE:
+        return g.behaviour.value
+    return f"order {g.order:.2f}, extrapolated {g.extrapolated:.2f}, GCI {100 * g.gci_fine:.2f} %"
 
 
 def _bench(args):

@@ -36,9 +36,13 @@ COLUMNS = {
     "area_dropped": ("mm^2", "area of the bad elements removed at the tool"),
     "area_dropped_in_tool": (
         "mm^2",
-        "the part of area_dropped inside the tool (no material: the rest is material lost)",
+        "the part of area_dropped inside the tool (no material: the rest is material, lost unless area_moved gives it back)",
     ),
     "area_detached": ("mm^2", "area of the elements of detached pieces left out of the solve"),
+    "area_moved": (
+        "mm^2",
+        "area the bad-element rule gave back by moving free nodes onto the tool (bad_elements = move)",
+    ),
     "area_solve": ("mm^2", "change of area in the solve (volume change of the material)"),
     "newton_iterations": ("1", "Newton iterations of the step's converged (sub)steps"),
     "newton_failed": ("1", "Newton iterations spent in attempts that were cut back"),
@@ -48,6 +52,7 @@ COLUMNS = {
     "n_free_particles": ("1", "particles of the step's cloud in no element"),
     "n_dropped_elements": ("1", "bad elements removed at the tool"),
     "n_detached_elements": ("1", "elements of pieces that lost contact with the driven body"),
+    "n_moved_onto_tool": ("1", "free nodes of bad elements moved onto the tool (bad_elements = move)"),
     "n_inserted": ("1", "particles A-PFEM inserted in the step"),
     "n_relocated": ("1", "particles the refiner moved (tool-edge insertion)"),
     "min_angle": ("deg", "smallest angle of the step's mesh as built"),

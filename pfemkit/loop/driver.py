@@ -85,6 +85,8 @@ def simulate(scene, out=None, *, overwrite: bool = False, resume: bool = False, 
             area_before = float(triangle_areas(particles.x, state.triangles).sum())
             try:
                 mesh = build_mesh(parts, particles)  # 1-3
+                if mesh.points is not None:  # the bad-element rule moved material onto the tool
+                    particles = particles.updated(x=mesh.points)
                 outcome, cutbacks = advance(solve, particles, mesh.triangles, t0, t1, scene.solver)  # 4-6
             except StepFailed as exc:
                 run.stop(f"step {step} (t = {t1:.6g}) failed: {exc}")

@@ -29,6 +29,9 @@ class RemeshResult:
     area_dropped: float = 0.0  # of the bad elements at the tool
     area_detached: float = 0.0  # of the detached pieces' elements
     area_dropped_in_tool: float = 0.0  # the part of the bad elements inside the tool (no material)
+    points: np.ndarray | None = None  # the particles' positions when the rule moved some onto the tool
+    n_moved: int = 0  # free nodes of bad elements moved onto the tool (``bad_elements = "move"``)
+    area_moved: float = 0.0  # the area those moves gave back to the kept mesh
 
 
 def build_mesh(parts: Parts, particles: Particles) -> RemeshResult:
@@ -50,19 +53,40 @@ def build_mesh(parts: Parts, particles: Particles) -> RemeshResult:
         raise PfemkitError(f"remesher {label} returned node indices outside the particle cloud")
     n_dropped, area_dropped, in_tool = 0, 0.0, 0.0
     area_meshed = float(triangle_areas(x, triangles).sum()) if len(triangles) else 0.0
+    moved_x, n_moved = None, 0
     if parts.tool is not None and len(triangles):
         bad = parts.tool.overlapping_elements(x, triangles, parts.on_tool_tolerance)
         n_dropped = int(bad.sum())
         area_dropped = float(triangle_areas(x, triangles[bad]).sum()) if n_dropped else 0.0
         in_tool = float(parts.tool.area_inside(x, triangles[bad]).sum()) if n_dropped else 0.0
+        if n_dropped and parts.tool.bad_elements == "move":
+            moved_x, n_moved = _move_onto_tool(parts, x, triangles, bad)
         triangles = triangles[~bad]
     kept, n_detached = anchored(parts, triangles, len(particles))
-    area_detached = area_meshed - area_dropped - float(triangle_areas(x, kept).sum()) if n_detached else 0.0
+    area_kept = float(triangle_areas(x, kept).sum())
+    area_detached = area_meshed - area_dropped - area_kept if n_detached else 0.0
+    area_moved = float(triangle_areas(moved_x, kept).sum()) - area_kept if n_moved else 0.0
     t2 = clock.perf_counter()
     if len(kept) == 0:
         raise StepFailed("the boundary detection left no element")
     times = {"detect": t1 - t0, "remesh": t2 - t1}
-    return RemeshResult(kept, n_dropped, n_detached, times, area_meshed, area_dropped, area_detached, in_tool)
+    return RemeshResult(
+        kept, n_dropped, n_detached, times, area_meshed, area_dropped, area_detached, in_tool,
+        moved_x if n_moved else None, n_moved, area_moved,
+    )  # fmt: skip
+
+
+def _move_onto_tool(parts: Parts, x: np.ndarray, triangles: np.ndarray, bad: np.ndarray) -> tuple[np.ndarray, int]:
+    """The positions with the bad elements' free nodes on the tool (:mod:`pfemkit.mesh.keep_material`)."""
+    from ..mesh.keep_material import moved_onto_tool
+
+    nodes = np.unique(triangles[bad])
+    on_tool = np.zeros(len(x), dtype=bool)
+    on_tool[nodes] = parts.tool.closest(x[nodes]).signed_distance <= parts.on_tool_tolerance
+    fixed = np.zeros(len(x), dtype=bool)
+    fixed[parts.anchors[parts.anchors < len(x)]] = True
+    moved_x, moved = moved_onto_tool(parts.tool, x, triangles, bad, on_tool, fixed)
+    return moved_x, len(moved)
 
 
 def anchored(parts: Parts, triangles: np.ndarray, n: int) -> tuple[np.ndarray, int]:

@@ -41,6 +41,11 @@ def draw_work_precision(rows, ref, key, path):
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=8)
     if ref is not None:
-        fig.suptitle(f"reference: {ref['variant']} at {key} = {ref['value']:g}", fontsize=9)
+        sigma = f"{ref['variant']} at {key} = {ref['value']:g}"
+        if ref.get("force_reference") == "extrapolated":
+            title = f"force reference: {ref['variant']} extrapolated, {ref['cutting_force']:.1f} N/mm; σxx: {sigma}"
+        else:
+            title = f"reference: {sigma}"
+        fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     return save(fig, path)

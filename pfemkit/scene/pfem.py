@@ -48,8 +48,11 @@ def read_tool(reader, domain):
         v = np.asarray(vertices, dtype=float)
         if polygon_area(vertices) < 0:
             v = v[::-1]
+        bad_elements = reader.string("bad_elements", default="drop", choices=RigidTool.BAD_ELEMENTS)
         try:
-            tool = RigidTool(v, rake_angle=None, clearance_angle=None, edge_radius=0.0, depth_of_cut=None)
+            tool = RigidTool(
+                v, rake_angle=None, clearance_angle=None, edge_radius=0.0, depth_of_cut=None, bad_elements=bad_elements
+            )
         except ValueError as exc:
             reader.fail_key("polygon", str(exc))
     else:
@@ -65,6 +68,7 @@ def read_tool(reader, domain):
         flank = reader.number("flank_length", gt=0.0, default=3.0 * depth)
         segments = reader.integer("arc_segments", ge=1, le=200, default=8)
         edge_contact = reader.string("edge_contact", default="chords", choices=RigidTool.EDGE_CONTACTS)
+        bad_elements = reader.string("bad_elements", default="drop", choices=RigidTool.BAD_ELEMENTS)
         edge_x = reader.number("edge_x")
         if radius >= min(height, flank):
             reader.fail_key("edge_radius", f"{radius:g} must be smaller than the rake height and the flank length")
@@ -80,6 +84,7 @@ def read_tool(reader, domain):
                 flank_length=flank,
                 arc_segments=segments,
                 edge_contact=edge_contact,
+                bad_elements=bad_elements,
             )
         except ValueError as exc:
             if str(exc).startswith("edge_radius"):

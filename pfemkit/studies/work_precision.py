@@ -7,12 +7,19 @@ finished run of the same hash is already there (the cache), and returns
 the figures the study needs. A failed run is a row with its message; it
 does not stop the others.
 
-Errors are measured against the finest run (smallest spacing) of the PFEM
-variant, or of the only variant given, for
+Per variant with three or more finished runs, ``convergence.json`` gives
+the observed order, the Richardson-extrapolated value and the grid
+convergence index (:mod:`pfemkit.studies.convergence`) of the steady
+cutting and thrust forces, chip thickness and shear angle. Errors are
+measured
 
-* the mean steady cutting force (the last half of the cut), and
-* σxx at fixed sample points around the cutting edge (in the tool's frame,
-  which is fixed): RMS over the points, relative to the reference's RMS.
+* for the mean steady cutting force (the last half of the cut): against the
+  extrapolated value of the variant whose force converges monotonically
+  with the smallest index, or, when none does, against the finest run of
+  the PFEM variant (or of the only variant given); the reference says which;
+* for σxx at fixed sample points around the cutting edge (in the tool's
+  frame, which is fixed): against the finest run of that variant, RMS over
+  the points relative to the reference's RMS.
 """
 
 import json
@@ -122,11 +129,21 @@ def run_member(source, directory, rerun=False):
             n_particles_final=int(h["n_particles"][-1]),
             wall_time=float(run.summary["wall_time"]),
             cutting_force=float(h["tool_force_x"][steady].mean()),
+            thrust_force=float(h["tool_force_y"][steady].mean()),
+            **{name: _finite_mean(h, name, steady) for name in ("chip_thickness", "shear_angle")},
             sigma_xx=interpolate(last.points, last.triangles, last.point_data["sigma_xx"], queries).tolist(),
         )
     except Exception as exc:  # a failed run is reported, not raised: the study goes on
         row["message"] = f"{type(exc).__name__}: {exc}"
     return row
+
+
+def _finite_mean(history, column, rows):
+    """The mean of a history column over ``rows`` where it is defined (nan without one)."""
+    if column not in history.columns:
+        return float("nan")
+    values = np.asarray(history[column][rows], dtype=float)
+    return float(values[np.isfinite(values)].mean()) if np.isfinite(values).any() else float("nan")
 
 
 SCHEDULER = re.compile(r"(tcp|tls|inproc|ucx)://[^\s/]+(:\d{1,5})?|[A-Za-z0-9.\-\[\]:]+:\d{1,5}")
@@ -202,13 +219,39 @@ def _run_key(source, scene_hash, load_scene):
         return "invalid-" + hashlib.sha256(json.dumps(source, sort_keys=True).encode()).hexdigest()[:12]
 
 
-def add_errors(rows):
-    """Errors against the finest converged run of the PFEM variant (or of the only one); returns the reference."""
+QUANTITIES = ("cutting_force", "thrust_force", "chip_thickness", "shear_angle")
+
+
+def convergence(rows) -> dict:
+    """``{variant: {quantity: GridConvergence}}`` over each variant's finished runs (the study's values as spacings)."""
+    from .convergence import grid_convergence
+
+    out = {}
+    for variant in dict.fromkeys(r["variant"] for r in rows):
+        ok = [r for r in rows if r["variant"] == variant and r.get("converged") and "cutting_force" in r]
+        out[variant] = {
+            q: grid_convergence([r["value"] for r in ok if np.isfinite(r[q])], [r[q] for r in ok if np.isfinite(r[q])])
+            for q in QUANTITIES
+            if sum(np.isfinite(r.get(q, np.nan)) for r in ok) >= 1
+        }
+    return out
+
+
+def add_errors(rows, grids=None):
+    """Errors of every row (see the module docstring); returns the reference (a row with ``force_reference``)."""
+    from .convergence import Behaviour
+
     ok = [r for r in rows if r.get("converged") and "cutting_force" in r]
     if not ok:
         return None
-    pool = [r for r in ok if r["variant"] == "pfem"] or ok
-    ref = min(pool, key=lambda r: r["value"])
+    grids = convergence(rows) if grids is None else grids
+    monotone = [(g["cutting_force"].gci_fine, v) for v, g in grids.items()
+                if "cutting_force" in g and g["cutting_force"].behaviour is Behaviour.MONOTONE]  # fmt: skip
+    variant = min(monotone)[1] if monotone else None
+    pool = [r for r in ok if r["variant"] == (variant or "pfem")] or ok
+    ref = dict(min(pool, key=lambda r: r["value"]), force_reference="finest run")
+    if variant is not None:
+        ref.update(cutting_force=grids[variant]["cutting_force"].extrapolated, force_reference="extrapolated")
     sref = np.asarray(ref["sigma_xx"], dtype=float)
     for r in rows:
         if r not in ok:
@@ -225,12 +268,13 @@ def add_errors(rows):
     return ref
 
 
-def write_study(rows, ref, out, key):
-    """``study.csv`` and the work-precision PNG."""
+def write_study(rows, ref, out, key, grids=None):
+    """``study.csv``, ``convergence.json`` and the work-precision PNG."""
     import csv
 
-    cols = ["variant", key, "n_particles", "n_particles_final", "wall_time", "cutting_force", "force_error",
-            "sigma_error", "converged", "reused", "message", "directory"]  # fmt: skip
+    cols = ["variant", key, "n_particles", "n_particles_final", "wall_time", "cutting_force", "thrust_force",
+            "chip_thickness", "shear_angle", "force_error", "sigma_error", "converged", "reused", "message",
+            "directory"]  # fmt: skip
     import io
 
     from ..io.atomic import write_text
@@ -241,6 +285,15 @@ def write_study(rows, ref, out, key):
     for r in rows:
         w.writerow([r.get("value") if c == key else r.get(c, "") for c in cols])
     write_text(os.path.join(out, "study.csv"), buffer.getvalue())
+    grids = convergence(rows) if grids is None else grids
+    report = {
+        "key": key,
+        "reference": None
+        if ref is None
+        else {k: ref[k] for k in ("variant", "value", "cutting_force", "force_reference")},
+        "variants": {v: {q: g.as_dict() for q, g in per.items()} for v, per in grids.items()},
+    }
+    write_text(os.path.join(out, "convergence.json"), json.dumps(report, indent=1, allow_nan=False) + "\n")
     from ..plots.work_precision import draw_work_precision
 
     draw_work_precision(rows, ref, key, os.path.join(out, "work_precision.png"))
@@ -254,6 +307,7 @@ class Study:
     reference: dict | None  # the member the errors are measured against
     table: str  # path of study.csv
     figure: str  # path of work_precision.png
+    convergence: dict | None = None  # {variant: {quantity: GridConvergence}}, also in convergence.json
 
     def __iter__(self):  # ``rows, reference = study(...)`` as before
         return iter((self.rows, self.reference))
@@ -268,7 +322,7 @@ def study(
     ``"domain.spacing"``; ``variants`` any of ``"pfem"`` and ``"apfem"``.
     Members run in ``out/runs/<scene hash>`` (finished ones are reused
     unless ``rerun``), on a LocalCluster of ``workers`` or the cluster at
-    ``scheduler``. Writes ``study.csv`` and ``work_precision.png``::
+    ``scheduler``. Writes ``study.csv``, ``convergence.json`` and ``work_precision.png``::
 
         s = pfemkit.study("examples/cutting_pfem_alpha1.toml", "domain.spacing", [0.15, 0.1], out="out/study")
         [(r["variant"], r["value"], r["force_error"]) for r in s.rows]
@@ -280,6 +334,7 @@ def study(
     members = family(scene, key, values, variants)
     check_cluster(scheduler, workers)
     rows = execute(members, out, scheduler=scheduler, workers=workers, rerun=rerun)
-    ref = add_errors(rows)
-    write_study(rows, ref, out, key)
-    return Study(rows, ref, os.path.join(out, "study.csv"), os.path.join(out, "work_precision.png"))
+    grids = convergence(rows)
+    ref = add_errors(rows, grids)
+    write_study(rows, ref, out, key, grids)
+    return Study(rows, ref, os.path.join(out, "study.csv"), os.path.join(out, "work_precision.png"), grids)

@@ -1,0 +1,93 @@
+"""Grid convergence (pfemkit.studies.convergence) on sequences with known answers."""
+
+import math
+
+import pytest
+
+from pfemkit.studies.convergence import Behaviour, grid_convergence, observed_order
+
+
+def power_law(f0, c, p, spacings):
+    return [f0 + c * h**p for h in spacings]
+
+
+@pytest.mark.parametrize("p", [1.0, 1.5, 2.0])
+def test_constant_ratio_recovers_the_order_and_the_limit(p):
+    h = [0.1, 0.05, 0.025, 0.0125]
+    g = grid_convergence(h, power_law(300.0, 400.0, p, h))
+    assert g.behaviour is Behaviour.MONOTONE
+    assert g.order == pytest.approx(p, rel=1e-12)
+    assert g.extrapolated == pytest.approx(300.0, rel=1e-12)
+    # GCI21 = 1.25 |f1 - f2| / f1 / (2^p - 1), by hand
+    f1, f2 = 300.0 + 400.0 * 0.0125**p, 300.0 + 400.0 * 0.025**p
+    assert g.gci_fine == pytest.approx(1.25 * abs(f1 - f2) / f1 / (2**p - 1), rel=1e-12)
+    # an exact power law is in the asymptotic range: GCI32 / (r^p GCI21) = f1 / f2
+    assert g.asymptotic_ratio == pytest.approx(f1 / f2, rel=1e-10)
+
+
+def test_varying_ratio_needs_the_iteration():
+    """Celik's q(p) term: with r21 != r32 the plain log ratio is wrong, the fixed point is exact."""
+    h = [0.035, 0.05, 0.08]
+    f = power_law(250.0, -900.0, 1.3, h)
+    g = grid_convergence(h, f)
+    assert g.order == pytest.approx(1.3, rel=1e-9)
+    assert g.extrapolated == pytest.approx(250.0, rel=1e-9)
+    naive = math.log(abs((f[2] - f[1]) / (f[1] - f[0]))) / math.log(h[1] / h[0])
+    assert abs(naive - 1.3) > 0.05  # the iteration matters here
+
+
+def test_order_of_the_input_does_not_matter():
+    h = [0.1, 0.05, 0.025]
+    f = power_law(1.0, 1.0, 2.0, h)
+    a, b = grid_convergence(h, f), grid_convergence(h[::-1], f[::-1])
+    assert (a.order, a.extrapolated, a.gci_fine) == (b.order, b.extrapolated, b.gci_fine)
+    assert a.spacings == (0.025, 0.05, 0.1)
+
+
+def test_oscillation_is_reported_not_extrapolated():
+    """The README scene's old figures: 338 / 303 / 349 N/mm at spacing 0.1 / 0.05 / 0.02."""
+    g = grid_convergence([0.1, 0.05, 0.02], [338.0, 303.0, 349.0])
+    assert g.behaviour is Behaviour.OSCILLATORY
+    assert math.isnan(g.extrapolated) and math.isnan(g.gci_fine)
+
+
+def test_converged_and_too_few():
+    assert grid_convergence([0.1, 0.05, 0.025], [2.0, 2.0, 2.0]).behaviour is Behaviour.CONVERGED
+    assert grid_convergence([0.1, 0.05], [2.0, 1.0]).behaviour is Behaviour.TOO_FEW
+    with pytest.raises(ValueError, match="spacings must differ"):
+        grid_convergence([0.1, 0.1, 0.05], [1.0, 2.0, 3.0])
+
+
+def test_observed_order_is_symmetric_in_the_sign_of_the_error():
+    """A sequence from below and its mirror from above have the same order."""
+    h = [0.02, 0.03, 0.05]
+    up, down = power_law(0.0, 5.0, 1.7, h), power_law(0.0, -5.0, 1.7, h)
+    assert observed_order(*up, 1.5, 5 / 3)[0] == pytest.approx(observed_order(*down, 1.5, 5 / 3)[0], rel=1e-14)
+    assert observed_order(*up, 1.5, 5 / 3)[0] == pytest.approx(1.7, rel=1e-9)
+
+
+def test_study_errors_are_measured_against_the_extrapolated_force():
+    """The study's reference: the monotone variant with the smallest GCI, extrapolated; else the finest PFEM run."""
+    from pfemkit.studies.work_precision import add_errors, convergence
+
+    def row(variant, value, force):
+        return {"variant": variant, "value": value, "converged": True, "cutting_force": force,
+                "thrust_force": -0.2 * force, "chip_thickness": float("nan"), "shear_angle": 30.0,
+                "sigma_xx": [1.0, 2.0]}  # fmt: skip
+
+    h = [0.2, 0.1, 0.05, 0.025]
+    rows = [row("pfem", v, f) for v, f in zip(h, power_law(300.0, 200.0, 1.0, h))]
+    rows += [row("apfem", v, f) for v, f in zip(h, power_law(300.0, 100.0, 2.0, h))]
+    grids = convergence(rows)
+    assert set(grids["pfem"]) == {"cutting_force", "thrust_force", "shear_angle"}  # no chip thickness measured
+    ref = add_errors(rows, grids)
+    assert ref["force_reference"] == "extrapolated" and ref["variant"] == "apfem"  # second order: the smaller GCI
+    assert ref["cutting_force"] == pytest.approx(300.0, rel=1e-12)
+    finest = min(rows, key=lambda r: (r["variant"] != "pfem", r["value"]))
+    assert finest["force_error"] == pytest.approx(200.0 * 0.025 / 300.0, rel=1e-9)
+    # oscillating forces in both variants: back to the finest PFEM run
+    for r, f in zip(rows, [338.0, 303.0, 349.0, 320.0] * 2):
+        r["cutting_force"] = f
+    ref = add_errors(rows)
+    assert ref["force_reference"] == "finest run" and (ref["variant"], ref["value"]) == ("pfem", 0.025)
+    assert ref["cutting_force"] == 320.0
