@@ -91,3 +91,12 @@ def test_study_errors_are_measured_against_the_extrapolated_force():
     ref = add_errors(rows)
     assert ref["force_reference"] == "finest run" and (ref["variant"], ref["value"]) == ("pfem", 0.025)
     assert ref["cutting_force"] == 320.0
+
+
+def test_growing_differences_are_divergence_not_an_order():
+    """|ln| hides the sign: f = 1 / h gives |p| = 1 from the same formula, and is no convergence."""
+    h = [0.1, 0.05, 0.025]
+    g = grid_convergence(h, [1.0 / v for v in h])
+    assert g.behaviour is Behaviour.DIVERGENT and g.order == pytest.approx(-1.0, rel=1e-12)
+    assert math.isnan(g.extrapolated) and math.isnan(g.gci_fine)
+    assert observed_order(40.0, 20.0, 10.0, 2.0, 2.0)[0] == pytest.approx(-1.0, rel=1e-12)

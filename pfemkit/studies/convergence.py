@@ -15,8 +15,10 @@ index ``GCI21 = Fs |(f1 - f2) / f1| / (r21^p - 1)`` with ``Fs = 1.25``.
 With a fourth resolution the next triplet gives ``GCI32``, and
 ``GCI32 / (r21^p GCI21)`` near 1 says the three finest are in the
 asymptotic range. A sign change of the differences (``s < 0``) is
-oscillatory convergence and equal values are already converged; neither
-gives an order, and the result says so instead of extrapolating.
+oscillatory convergence, differences that grow as the spacing shrinks (the
+bracket ``ln |e32 / e21| + q(p)`` negative, which the absolute value would
+hide) are divergence, and equal values are already converged; none of
+these gives an order, and the result says so instead of extrapolating.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ class Behaviour(enum.Enum):
 
     MONOTONE = "monotone"
     OSCILLATORY = "oscillatory"
+    DIVERGENT = "divergent"  # the differences grow as the spacing shrinks
     CONVERGED = "converged"  # the differences vanish: nothing to extrapolate
     TOO_FEW = "too few resolutions"
 
@@ -66,26 +69,32 @@ class GridConvergence:
 
 
 def observed_order(f1, f2, f3, r21, r32, *, iterations=100, tolerance=1e-12):
-    """``(p, s)`` for the triplet (finest first); ``p`` is nan when the differences vanish."""
+    """``(p, s)`` for the triplet (finest first); ``p`` is nan when the differences vanish.
+
+    ``p`` is negative when the differences grow as the spacing shrinks (divergence).
+    """
     e21, e32 = f2 - f1, f3 - f2
     if e21 == 0.0 or e32 == 0.0:
         return math.nan, 0.0
     s = math.copysign(1.0, e32 / e21)
     p = abs(math.log(abs(e32 / e21))) / math.log(r21)
+    bracket = math.log(abs(e32 / e21))
     for _ in range(iterations):  # fixed point; q = 0 and one pass for a constant ratio
         q = math.log((r21**p - s) / (r32**p - s)) if abs(r21 - r32) > 1e-12 * r21 else 0.0
-        new = abs(math.log(abs(e32 / e21)) + q) / math.log(r21)
+        bracket = math.log(abs(e32 / e21)) + q
+        new = abs(bracket) / math.log(r21)
         if abs(new - p) <= tolerance * max(1.0, p):
-            return new, s
+            p = new
+            break
         p = new
-    return p, s
+    return math.copysign(p, bracket), s
 
 
 def _triplet(h, f):
     """``(p, s, f_ext, gci21)`` of three resolutions (finest first)."""
     r21, r32 = h[1] / h[0], h[2] / h[1]
     p, s = observed_order(f[0], f[1], f[2], r21, r32)
-    if not math.isfinite(p) or s < 0 or p == 0.0:
+    if not math.isfinite(p) or s < 0 or p <= 0.0:
         return p, s, math.nan, math.nan
     grow = r21**p
     extrapolated = (grow * f[0] - f[1]) / (grow - 1.0)
@@ -106,7 +115,9 @@ def grid_convergence(spacings, values) -> GridConvergence:
     if not math.isfinite(p) or p == 0.0:
         return GridConvergence(Behaviour.CONVERGED, h, f)
     if s < 0:
-        return GridConvergence(Behaviour.OSCILLATORY, h, f, order=p)
+        return GridConvergence(Behaviour.OSCILLATORY, h, f, order=abs(p))
+    if p < 0:
+        return GridConvergence(Behaviour.DIVERGENT, h, f, order=p)
     coarse, ratio = math.nan, math.nan
     if len(h) >= 4:
         _, s2, _, gci32 = _triplet(h[1:4], f[1:4])
