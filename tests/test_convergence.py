@@ -68,7 +68,7 @@ def test_observed_order_is_symmetric_in_the_sign_of_the_error():
 
 def test_study_errors_are_measured_against_the_extrapolated_force():
     """The study's reference: the monotone variant with the smallest GCI, extrapolated; else the finest PFEM run."""
-    from pfemkit.studies.work_precision import add_errors, convergence
+    from pfemkit.studies.reference import add_errors, convergence
 
     def row(variant, value, force):
         return {"variant": variant, "value": value, "converged": True, "cutting_force": force,

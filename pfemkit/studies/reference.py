@@ -1,0 +1,55 @@
+"""The study's reference and its errors: grid convergence per variant, then every run against it.
+
+See :mod:`pfemkit.studies.work_precision` for what is measured and
+:mod:`pfemkit.studies.convergence` for the procedure.
+"""
+
+import numpy as np
+
+QUANTITIES = ("cutting_force", "thrust_force", "chip_thickness", "shear_angle")
+
+
+def convergence(rows) -> dict:
+    """``{variant: {quantity: GridConvergence}}`` over each variant's finished runs (the study's values as spacings)."""
+    from .convergence import grid_convergence
+
+    out = {}
+    for variant in dict.fromkeys(r["variant"] for r in rows):
+        ok = [r for r in rows if r["variant"] == variant and r.get("converged") and "cutting_force" in r]
+        out[variant] = {
+            q: grid_convergence([r["value"] for r in ok if np.isfinite(r[q])], [r[q] for r in ok if np.isfinite(r[q])])
+            for q in QUANTITIES
+            if sum(np.isfinite(r.get(q, np.nan)) for r in ok) >= 1
+        }
+    return out
+
+
+def add_errors(rows, grids=None):
+    """Errors of every row (see the module docstring); returns the reference (a row with ``force_reference``)."""
+    from .convergence import Behaviour
+
+    ok = [r for r in rows if r.get("converged") and "cutting_force" in r]
+    if not ok:
+        return None
+    grids = convergence(rows) if grids is None else grids
+    monotone = [(g["cutting_force"].gci_fine, v) for v, g in grids.items()
+                if "cutting_force" in g and g["cutting_force"].behaviour is Behaviour.MONOTONE]  # fmt: skip
+    variant = min(monotone)[1] if monotone else None
+    pool = [r for r in ok if r["variant"] == (variant or "pfem")] or ok
+    ref = dict(min(pool, key=lambda r: r["value"]), force_reference="finest run")
+    if variant is not None:
+        ref.update(cutting_force=grids[variant]["cutting_force"].extrapolated, force_reference="extrapolated")
+    sref = np.asarray(ref["sigma_xx"], dtype=float)
+    for r in rows:
+        if r not in ok:
+            r["force_error"] = r["sigma_error"] = float("nan")
+            continue
+        r["force_error"] = abs(r["cutting_force"] - ref["cutting_force"]) / abs(ref["cutting_force"])
+        s = np.asarray(r["sigma_xx"], dtype=float)
+        both = np.isfinite(s) & np.isfinite(sref)
+        r["sigma_error"] = (
+            float(np.sqrt(np.mean((s[both] - sref[both]) ** 2)) / np.sqrt(np.mean(sref[both] ** 2)))
+            if both.any()
+            else float("nan")
+        )
+    return ref
