@@ -1,6 +1,7 @@
 """The comparison and the work-precision study, on short runs."""
 
 import csv
+import json
 import os
 
 import numpy as np
@@ -90,14 +91,26 @@ def test_work_precision_study_on_a_local_cluster(tmp_path):
     # short cuts on purpose; spacing 7 is larger than the workpiece: that member fails, the study goes on
     spacings = [0.2, 0.16, 0.13, 0.1, 7.0]
     out = str(tmp_path / "study")
-    rows, ref = study(base, "domain.spacing", spacings, ["pfem", "apfem"], out, workers=2)
+    result = study(base, "domain.spacing", spacings, ["pfem", "apfem"], out, workers=2)
+    rows, ref = result.rows, result.reference
     assert len(rows) == 10
     failed = [r for r in rows if not r["converged"]]
     assert [r["value"] for r in failed] == [7.0, 7.0] and all("domain.spacing" in r["message"] for r in failed)
     good = [r for r in rows if r["converged"]]
     assert len(good) == 8
-    assert ref["variant"] == "pfem" and ref["value"] == 0.1
-    for r in good:  # each error against the finest PFEM run, as the table states it
+    # the force reference: the extrapolated force of the monotone variant with the smaller GCI, else the finest PFEM run
+    grids = {v: g["cutting_force"] for v, g in result.convergence.items()}
+    monotone = {v: g for v, g in grids.items() if g.behaviour.value == "monotone"}
+    if monotone:
+        best = min(monotone, key=lambda v: monotone[v].gci_fine)
+        assert ref["force_reference"] == "extrapolated" and ref["variant"] == best
+        assert ref["cutting_force"] == monotone[best].extrapolated and ref["value"] == 0.1
+    else:
+        assert ref["force_reference"] == "finest run" and (ref["variant"], ref["value"]) == ("pfem", 0.1)
+    report = json.loads(open(os.path.join(out, "convergence.json")).read())
+    assert report["reference"]["force_reference"] == ref["force_reference"]
+    assert report["variants"]["pfem"]["cutting_force"]["spacings"] == [0.1, 0.13, 0.16, 0.2]
+    for r in good:  # each error against the reference's force, as the table states it
         assert r["force_error"] == pytest.approx(abs(r["cutting_force"] - ref["cutting_force"]) / ref["cutting_force"])
     with open(os.path.join(out, "study.csv"), newline="") as fh:
         table = list(csv.DictReader(fh))
