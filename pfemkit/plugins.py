@@ -1,15 +1,15 @@
 """The six kinds of exchangeable parts, their entry-point groups, and the one place parts are built.
 
-=================  ===============================  ===================================
+=================  ===============================  ================================================
 scene key          entry-point group                built-in names
-=================  ===============================  ===================================
+=================  ===============================  ================================================
 ``boundary``       ``pfemkit.boundary_detectors``   ``alpha-1``, ``alpha-2``
 ``remesh``         ``pfemkit.remeshers``            ``delaunay``
-``refine``         ``pfemkit.refiners``             ``none``, ``gauss-point``
+``refine``         ``pfemkit.refiners``             ``none``, ``gauss-point``, ``size-field``
 ``contact``        ``pfemkit.contact_models``       ``node-to-surface``
 ``material``       ``pfemkit.materials``            ``neo-hookean``, ``j2``
 ``formulation``    ``pfemkit.formulations``         ``displacement``, ``mixed-up``, ``nodal-pressure``
-=================  ===============================  ===================================
+=================  ===============================  ================================================
 
 Every part is built the same way: the registered object is a *constructor*
 called with the scene table's options as keyword arguments,

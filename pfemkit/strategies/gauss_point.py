@@ -80,10 +80,13 @@ class GaussPointInsertion(Refiner):
         self.at_tool = at_tool
         self.tool_min_distance = _fraction("tool_min_distance", tool_min_distance)
 
+    def element_reference(self, particles, mesh, elements=slice(None)):
+        """The area each of the mesh's ``elements`` is measured against: the mean reference area of its particles."""
+        return particles.reference_area[mesh.triangles[elements]].mean(axis=1)
+
     def grown(self, particles, mesh):
         """Indices of the mesh's elements larger than ``mu`` × their initial area, largest ratio first."""
-        reference = particles.reference_area[mesh.triangles].mean(axis=1)
-        ratio = mesh.areas_end / reference
+        ratio = mesh.areas_end / self.element_reference(particles, mesh)
         candidates = np.flatnonzero(ratio > self.mu)
         return candidates[np.lexsort((candidates, -ratio[candidates]))]  # ties in element order
 
@@ -117,11 +120,11 @@ class GaussPointInsertion(Refiner):
         positions = np.concatenate([at_grown, at_tool])
         weights = np.concatenate([w_grown, w_tool])
         tri = mesh.triangles[elements]
-        reference = particles.reference_area[tri].mean(axis=1)
+        reference = particles.reference_area[tri].mean(axis=1)  # what an inserted particle inherits
         fraction = np.concatenate(
             [np.full(len(grown), self.min_distance), np.full(len(tooled), self.tool_min_distance)]
         )
-        clearance = fraction * np.sqrt(2.0 * reference)
+        clearance = fraction * np.sqrt(2.0 * self.element_reference(particles, mesh, elements))
         nearest, _ = cKDTree(particles.x).query(positions)
         accepted = []
         for k in np.flatnonzero(nearest >= clearance):
