@@ -31,6 +31,7 @@ class Particles:
     state: np.ndarray
     pressure: np.ndarray
     reference_area: np.ndarray
+    id_floor: int = 0  # no new particle takes an id below this (ids of removed particles are not reused)
 
     @classmethod
     def at_rest(cls, points: np.ndarray, triangles: np.ndarray) -> Particles:
@@ -70,8 +71,14 @@ class Particles:
 
     @property
     def next_id(self) -> int:
-        """The id the next inserted particle gets."""
-        return int(self.ids.max()) + 1 if len(self.ids) else 0
+        """The id the next inserted particle gets: above every id the run has given."""
+        return max(int(self.ids.max()) + 1 if len(self.ids) else 0, self.id_floor)
+
+    def without(self, remove: np.ndarray) -> Particles:
+        """A new cloud without the particles of the mask ``remove``; their ids are never given again."""
+        keep = ~np.asarray(remove, dtype=bool)
+        fields = ("ids", "X0", "x", "v", "state", "pressure", "reference_area")
+        return Particles(**{f: getattr(self, f)[keep] for f in fields}, id_floor=self.next_id)
 
     def appended(
         self,
@@ -93,4 +100,5 @@ class Particles:
             state=np.concatenate([self.state, state]),
             pressure=np.concatenate([self.pressure, pressure]),
             reference_area=np.concatenate([self.reference_area, reference_area]),
+            id_floor=self.id_floor,
         )

@@ -81,3 +81,100 @@ def test_options_are_checked():
     assert isinstance(
         build(spec("refine", {"kind": "size-field", "edge_size": 0.01}, "strategies.refine")), SizeFieldInsertion
     )
+
+
+def crowded():
+    """The grid with particles inserted by hand: a tight cluster in the bulk, one on the boundary."""
+    p = grid()
+    extra = np.array([[0.31, 0.21], [0.318, 0.216], [0.322, 0.206], [0.61, 0.26], [0.525, 0.0]])
+    state = np.tile(p.state[0], (len(extra), 1))
+    state[:, 5] = [0.1, 0.2, 0.3, 0.4, 0.5]  # a plastic strain to follow
+    return p.appended(
+        X0=extra, x=extra, v=np.zeros_like(extra), state=state, pressure=np.zeros(len(extra)),
+        reference_area=np.full(len(extra), SPACING**2 / 2),
+    )  # fmt: skip
+
+
+def cloud_view(p, tool=None):
+    from pfemkit.strategies.base import CloudMesh
+
+    tri = delaunay(p.x)
+    return CloudMesh(p.x, tri, boundary_nodes(tri), CloudScale.of(p.x), 21 * 11, tool)
+
+
+def test_coarsening_removes_crowded_inserted_particles_only():
+    p = crowded()
+    n0 = 21 * 11
+    view = cloud_view(p)
+    kept = SizeFieldInsertion(edge_size=0.0125).coarsen(p, view)
+    removed = sorted(set(p.ids) - set(kept.ids))
+    # independently (Qhull's neighbours): the inserted interior particles whose mean neighbour distance is
+    # under half the size 0.05; they are neighbours of each other, so one goes per call, the most crowded
+    from scipy.spatial import Delaunay
+
+    indptr, indices = Delaunay(p.x).vertex_neighbor_vertices
+    mean = np.array(
+        [np.linalg.norm(p.x[indices[indptr[k] : indptr[k + 1]]] - p.x[k], axis=1).mean() for k in range(len(p.x))]
+    )
+    crowd = [k for k in range(n0, n0 + 4) if mean[k] < 0.025]
+    assert crowd and n0 + 3 not in crowd  # the one at (0.61, 0.26) has room
+    assert removed == [crowd[int(np.argmin(mean[crowd]))]]
+    assert np.array_equal(kept.ids[:n0], p.ids[:n0]) and np.array_equal(kept.state[:n0], p.state[:n0])
+    assert n0 + 4 in kept.ids  # on the boundary, 0.025 from two grid particles: not crowded
+    # the remesh keeps the area: the body's outline is the same
+    area = lambda q: triangle_areas(q.x, delaunay(q.x)).sum()  # noqa: E731
+    assert area(kept) == pytest.approx(area(p), rel=1e-14) == pytest.approx(0.5, rel=1e-14)
+    # the particles that remain carry their state unchanged, and a removed id is never given again
+    for k in set(range(n0, n0 + 5)) - set(removed):
+        assert kept.state[kept.ids == k, 5].tolist() == [p.state[k, 5]]
+    again = kept.appended(
+        X0=np.zeros((1, 2)), x=np.zeros((1, 2)), v=np.zeros((1, 2)), state=p.state[:1], pressure=np.zeros(1),
+        reference_area=np.ones(1),
+    )  # fmt: skip
+    assert again.ids[-1] == n0 + 5
+    # repeated until nothing changes: no inserted interior particle is left crowded (Qhull again)
+    for _ in range(5):
+        kept = SizeFieldInsertion(edge_size=0.0125).coarsen(kept, cloud_view(kept))
+    assert n0 + 3 in kept.ids and n0 + 4 in kept.ids and np.array_equal(kept.ids[:n0], p.ids[:n0])
+    indptr, indices = Delaunay(kept.x).vertex_neighbor_vertices
+    for k in range(n0, len(kept.x) - 1):  # the last one is the boundary particle
+        assert np.linalg.norm(kept.x[indices[indptr[k] : indptr[k + 1]]] - kept.x[k], axis=1).mean() >= 0.025
+    assert SizeFieldInsertion(edge_size=0.0125, coarsen_below=0.0).coarsen(p, view) is p
+
+
+def test_the_driver_refuses_a_coarsening_that_drops_the_initial_cloud():
+    import pfemkit
+    from pfemkit.errors import PfemkitError
+    from pfemkit.loop.parts import Parts
+    from pfemkit.loop.refine_step import coarsen
+
+    scene = pfemkit.load_scene("examples/cutting_apfem_alpha1.toml", ["time.steps=2", "time.t_end=0.02"])
+    parts = Parts.of(scene)
+    p0 = parts.initial_particles()
+    p = p0.appended(
+        X0=p0.x[:1] + 0.01, x=p0.x[:1] + 0.01, v=p0.v[:1], state=p0.state[:1], pressure=p0.pressure[:1],
+        reference_area=p0.reference_area[:1],
+    )  # fmt: skip
+
+    class DropsTheFirst(SizeFieldInsertion):
+        def coarsen(self, particles, mesh):
+            remove = np.zeros(len(particles), dtype=bool)
+            remove[0] = True
+            return particles.without(remove)
+
+    bad = Parts(**{**parts.__dict__, "refine": DropsTheFirst(edge_size=0.01)})
+    with pytest.raises(PfemkitError, match="coarsening keeps the initial cloud"):
+        coarsen(bad, p, scene.domain.triangles)
+    kept, n = coarsen(
+        Parts(**{**parts.__dict__, "refine": SizeFieldInsertion(edge_size=0.01)}), p, scene.domain.triangles
+    )
+    assert n == 0 and kept is p
+
+
+def test_a_boundary_particle_may_go_only_where_the_outline_is_straight():
+    p = grid()
+    view = cloud_view(p)
+    ok = SizeFieldInsertion(edge_size=0.0125)._removable_on_boundary(view, np.full(len(p.x), SPACING))
+    corners = [0, 20, 21 * 10, 21 * 11 - 1]
+    assert not ok[corners].any()
+    assert ok.sum() == len(p.x) - 4  # every other particle: interior, or on a straight side

@@ -65,6 +65,7 @@ def save_checkpoint(out: str, checkpoint: Checkpoint, digest: str | None = None)
     (:attr:`~pfemkit.io.history.HistoryWriter.digest`: a run's step then costs no pass over the history).
     """
     arrays = {f"particles_{k}": getattr(checkpoint.particles, k) for k in _PARTICLE_FIELDS}
+    arrays["particles_id_floor"] = np.asarray(checkpoint.particles.id_floor, dtype=np.int64)
     rows = len(checkpoint.history)
     meta = {
         "step": checkpoint.step,
@@ -104,7 +105,8 @@ def load_checkpoint(out: str, *, steps: int | None = None) -> Checkpoint:
     problem = _defect(arrays, meta, steps)
     if problem:
         raise InputError(f"cannot resume: {path} is damaged: {problem}")
-    particles = Particles(**{k: arrays[f"particles_{k}"] for k in _PARTICLE_FIELDS})
+    floor = int(arrays["particles_id_floor"]) if "particles_id_floor" in arrays else 0  # absent before coarsening
+    particles = Particles(**{k: arrays[f"particles_{k}"] for k in _PARTICLE_FIELDS}, id_floor=floor)
     history = _history(out, meta)
     return Checkpoint(
         step=int(meta["step"]),
@@ -151,6 +153,9 @@ def _defect(arrays: dict, meta, steps: int | None) -> str:
             return f"particle field {k} holds values that are not finite"
     if n == 0:
         return "it has no particles"
+    floor = arrays.get("particles_id_floor")
+    if floor is not None and (floor.shape != () or floor.dtype.kind not in ("i", "u") or int(floor) < 0):
+        return "the id floor is not a non-negative integer"
     tri, stress = arrays.get("triangles"), arrays.get("stress")
     if tri is None or tri.dtype.kind not in ("i", "u") or tri.ndim != 2 or tri.shape[1] != 3:
         return "the mesh is missing or not triangles"

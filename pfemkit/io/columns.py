@@ -55,6 +55,7 @@ COLUMNS = {
     "n_moved_onto_tool": ("1", "free nodes of bad elements moved onto the tool (bad_elements = move)"),
     "n_inserted": ("1", "particles A-PFEM inserted in the step"),
     "n_relocated": ("1", "particles the refiner moved (tool-edge insertion)"),
+    "n_removed": ("1", "inserted particles the refiner removed at the step's start (coarsening)"),
     "min_angle": ("deg", "smallest angle of the step's mesh as built"),
     "spurious_holes": ("1", "hole loops larger than 0.05 h^2 at the end of the step"),
     "tool_force_x": ("N/mm", "force the workpiece exerts on the tool, x (the cutting force F_c)"),

@@ -12,7 +12,7 @@ from .atomic import write_text
 
 def history_row(
     scene, step, t, dt, particles, mesh, outcome, cutbacks, quality, n_inserted, n_relocated, times, holes=0,
-    area_before=float("nan"),
+    area_before=float("nan"), n_removed=0,
 ):  # fmt: skip
     """One ``history.csv`` row (the wall-time columns are filled in by the caller).
 
@@ -42,6 +42,7 @@ def history_row(
         "n_moved_onto_tool": mesh.n_moved,
         "n_inserted": n_inserted,
         "n_relocated": n_relocated,
+        "n_removed": n_removed,
         "min_angle": quality,
         "spurious_holes": int(holes),
         "tool_force_x": float(outcome.contact.tool_force[0]),

@@ -9,7 +9,8 @@ Per step, each in its own module:
    halving it when it fails                                   -- :mod:`.solve_step`, :mod:`.substeps`;
 5. move the particles (free ones keep their velocity),
 6. carry the Gauss-point state back to them by increments    -- :mod:`.update`;
-7. refine the cloud (``Refiner``; A-PFEM inserts particles)   -- :mod:`.refine_step`;
+7. refine the cloud (``Refiner``; A-PFEM inserts particles)   -- :mod:`.refine_step`
+   (a refiner may also remove particles it inserted, at the start of the next step);
 8. record the step (history, VTK, checkpoint)                -- :class:`pfemkit.io.run.RunOutput`.
 
 A scene without ``[strategies]`` skips 1-3 and 7 and keeps its initial mesh.
@@ -34,7 +35,7 @@ from ..particles import Particles
 from ..scene import Scene, load_scene
 from .mesh_step import build_mesh
 from .parts import Parts
-from .refine_step import refine
+from .refine_step import coarsen, refine
 from .solve_step import solve_step
 from .substeps import advance
 
@@ -83,6 +84,7 @@ def simulate(scene, out=None, *, overwrite: bool = False, resume: bool = False, 
             particles = state.particles
             # the previous step's mesh at the particles' positions: the area this step starts from
             area_before = float(triangle_areas(particles.x, state.triangles).sum())
+            particles, n_removed = coarsen(parts, particles, state.triangles)
             try:
                 mesh = build_mesh(parts, particles)  # 1-3
                 if mesh.points is not None:  # the bad-element rule moved material onto the tool
@@ -106,6 +108,7 @@ def simulate(scene, out=None, *, overwrite: bool = False, resume: bool = False, 
             row = history_row(
                 scene, step, t1, float(f"{t1 - t0:.12g}"), refined, mesh, outcome, cutbacks, quality,
                 refinement.n_inserted, refinement.n_relocated, times, holes=holes, area_before=area_before,
+                n_removed=n_removed,
             )  # fmt: skip
             run.record(step, state, row, step_start)
             if progress:

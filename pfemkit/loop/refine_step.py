@@ -10,7 +10,7 @@ import numpy as np
 from ..errors import PfemkitError
 from ..mesh.topology import boundary_nodes
 from ..particles import Particles
-from ..strategies.base import StepMesh
+from ..strategies.base import CloudMesh, StepMesh
 from .mesh_step import RemeshResult
 from .parts import Parts
 from .solve_step import StepOutcome
@@ -52,3 +52,38 @@ def refine(
         raise PfemkitError(f"refiner {label} returned non-finite particle positions")
     relocated = int(np.count_nonzero(np.any(refined.x[:n] != after.x, axis=1)))
     return refined, Refinement(len(refined) - n, relocated, clock.perf_counter() - start)
+
+
+def coarsen(parts: Parts, particles: Particles, triangles: np.ndarray) -> tuple[Particles, int]:
+    """The cloud after the refiner's coarsening at the start of a step, and how many particles it removed.
+
+    ``triangles`` is the previous step's mesh; the contract is checked (the
+    initial cloud is kept, the rest is a subsequence in order).
+    """
+    if parts.refine is None or len(particles) <= len(parts.scene.domain.points):
+        return particles, 0
+    view = CloudMesh(
+        points=particles.x,
+        triangles=triangles,
+        boundary_nodes=boundary_nodes(triangles),
+        scale=parts.scale,
+        n_initial=len(parts.scene.domain.points),
+        tool=parts.tool,
+    )
+    kept = parts.refine.coarsen(particles, view)
+    if kept is particles:
+        return particles, 0
+    n0 = view.n_initial
+    position = np.searchsorted(particles.ids, kept.ids) if isinstance(kept, Particles) else None
+    ordered = (
+        position is not None
+        and len(kept) >= n0
+        and np.array_equal(kept.ids[:n0], particles.ids[:n0])
+        and np.all(position < len(particles))
+        and np.array_equal(particles.ids[np.minimum(position, len(particles) - 1)], kept.ids)
+        and np.all(np.diff(position) > 0)
+    )
+    if not ordered:
+        label = parts.scene.strategies["refine"].label
+        raise PfemkitError(f"refiner {label} broke its contract: coarsening keeps the initial cloud and the order")
+    return kept, len(particles) - len(kept)

@@ -5,8 +5,10 @@ constructor takes the scene's options as keyword-only arguments and
 validates them (raising ``ValueError`` with a message naming the option);
 the loop builds each named strategy once per run (:func:`pfemkit.plugins.build`). A strategy must
 not mutate its arguments: everything it returns is new. Indices refer to
-the particle cloud's row order, which never changes during a run (refiners
-append, never remove or reorder).
+the particle cloud's row order. The initial cloud's rows never change
+during a run: refiners append, and may remove only particles they
+inserted (:meth:`Refiner.coarsen`), so the scene's boundaries and probes
+keep their particles.
 """
 
 from __future__ import annotations
@@ -93,6 +95,24 @@ class StepMesh:
     tool: Any = None
 
 
+@dataclass(frozen=True)
+class CloudMesh:
+    """The previous step's mesh at the particles' positions, as :meth:`Refiner.coarsen` sees it.
+
+    ``points`` (N, 2) the positions, ``triangles`` (M, 3) the mesh,
+    ``boundary_nodes`` its boundary particles, ``n_initial`` the size of the
+    initial cloud (its rows are never removed), ``tool`` the scene's tool or
+    ``None``.
+    """
+
+    points: np.ndarray
+    triangles: np.ndarray
+    boundary_nodes: np.ndarray
+    scale: CloudScale
+    n_initial: int
+    tool: Any = None
+
+
 class BoundaryDetector(ABC):
     """Finds the body's shape in a particle cloud (step 1 of the loop).
 
@@ -130,12 +150,23 @@ class Refiner(ABC):
     rows are the old particles, in order, with their ids (positions may
     move; state is carried by the particle), followed by any inserted
     particles with fresh ids (see :meth:`~pfemkit.particles.Particles.appended`).
-    It must not remove particles or modify its arguments.
+    :meth:`refine` must not remove particles (:meth:`coarsen` may) or modify
+    its arguments.
     """
 
     @abstractmethod
     def refine(self, particles: Particles, mesh: StepMesh) -> Particles:
         """Return the new cloud (the driver counts inserted and relocated particles)."""
+
+    def coarsen(self, particles: Particles, mesh: CloudMesh) -> Particles:
+        """Return the cloud without the inserted particles this refiner no longer needs (default: all kept).
+
+        Called at the start of a step, before the boundary detection, with
+        the previous step's mesh. Contract: the first ``mesh.n_initial``
+        rows are kept, the others returned in order or left out
+        (:meth:`~pfemkit.particles.Particles.without`); nothing is added.
+        """
+        return particles
 
 
 @dataclass(frozen=True)

@@ -21,8 +21,21 @@ its measure, its state, the ``min_distance`` safeguard (now a fraction of
 the field's size where that is smaller).
 
 An inserted particle inherits the reference area of its parent's particles,
-not the field's: material that leaves the edge keeps the resolution it got
-there (nothing coarsens it yet) but is not refined further away from it.
+not the field's, so material that leaves the edge is not refined further
+away from it; and it is removed again (:meth:`SizeFieldInsertion.coarsen`,
+at the start of the next step) where it is no longer needed: an inserted
+particle inside the body whose mean distance to its mesh neighbours is
+below ``coarsen_below`` times the local size (the field's, or the cloud's
+where that is smaller) goes, never two neighbours in one step, never a
+particle of the initial cloud, and on the boundary only where the outline
+is straight (the triangle it spans with its two outline neighbours below
+``FLAT`` of the size squared). The remesh then covers its place with the
+elements round it, so the area stays what it was (to that triangle); the
+state stays at the particles that remain (the removed particle's is not
+spread over them, which would smear it). The hysteresis between insertion
+(an element larger than ``mu`` times its measure) and removal (neighbours
+closer than ``coarsen_below`` of the size, default 0.5) keeps a particle
+from being inserted and removed in turn.
 """
 
 from __future__ import annotations
@@ -32,6 +45,8 @@ import numpy as np
 from ..options import finite_number
 from .gauss_point import GaussPointInsertion
 
+FLAT = 1e-3  # a boundary particle may go where the outline bends by less than this share of size^2 of area
+
 
 class SizeFieldInsertion(GaussPointInsertion):
     """Gauss-point insertion against a size field fine at the cutting edge (``size-field``).
@@ -40,12 +55,13 @@ class SizeFieldInsertion(GaussPointInsertion):
     for at the edge) and ``edge_fraction`` (in (0, 1]: that size as a
     fraction of the element's own size); ``grading`` (> 0, default 0.5: how
     fast the size grows with the distance from the edge, mm per mm); and the
-    options of ``gauss-point`` with their defaults.
+    options of ``gauss-point`` with their defaults; ``coarsen_below`` (in
+    [0, 1), default 0.5; 0 never removes a particle).
     """
 
     def __init__(
         self, *, edge_size=None, edge_fraction=None, grading=0.5, mu=1.03, min_distance=0.4, max_particles=None,
-        at_tool=False, tool_min_distance=0.25,
+        at_tool=False, tool_min_distance=0.25, coarsen_below=0.5,
     ):  # fmt: skip
         super().__init__(
             mu=mu, min_distance=min_distance, max_particles=max_particles, at_tool=at_tool,
@@ -58,6 +74,9 @@ class SizeFieldInsertion(GaussPointInsertion):
         if self.edge_fraction is not None and self.edge_fraction > 1.0:
             raise ValueError(f"edge_fraction must be in (0, 1], got {edge_fraction!r}")
         self.grading = finite_number("grading", grading, gt=0.0)
+        self.coarsen_below = finite_number("coarsen_below", coarsen_below, ge=0.0)
+        if self.coarsen_below >= 1.0:
+            raise ValueError(f"coarsen_below must be in [0, 1) (0: never coarsen), got {coarsen_below!r}")
 
     def edge_distance(self, points, tool):
         """Distance of ``points (n, 2)`` from the cutting edge: to its circle, or to the tool's lowest point."""
@@ -67,12 +86,65 @@ class SizeFieldInsertion(GaussPointInsertion):
             return np.maximum(np.linalg.norm(points - centre, axis=1) - radius, 0.0)
         return np.linalg.norm(points - tool.lowest_point, axis=1)
 
+    def size_at(self, points, own_size, tool):
+        """The local size: the field's ``h(x)`` where it is smaller than ``own_size``, else ``own_size``."""
+        if tool is None:
+            return own_size
+        edge = self.edge_size if self.edge_size is not None else self.edge_fraction * own_size
+        return np.minimum(own_size, edge + self.grading * self.edge_distance(points, tool))
+
+    def coarsen(self, particles, mesh):
+        """The cloud without the inserted interior particles that are closer to their neighbours than needed."""
+        n, n0 = len(particles), mesh.n_initial
+        if self.coarsen_below == 0.0 or n <= n0 or len(mesh.triangles) == 0:
+            return particles
+        edges = np.unique(np.sort(mesh.triangles[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0)
+        length = np.linalg.norm(mesh.points[edges[:, 0]] - mesh.points[edges[:, 1]], axis=1)
+        degree = np.bincount(edges.ravel(), minlength=n)
+        spacing = np.bincount(edges.ravel(), weights=np.repeat(length, 2), minlength=n) / np.maximum(degree, 1)
+        size = self.size_at(mesh.points, np.sqrt(2.0 * particles.reference_area), mesh.tool)
+        candidate = np.zeros(n, dtype=bool)
+        candidate[n0:] = (degree[n0:] > 0) & (spacing[n0:] < self.coarsen_below * size[n0:])
+        candidate &= self._removable_on_boundary(mesh, size)
+        if not candidate.any():
+            return particles
+        neighbours = [[] for _ in range(n)]
+        for a, b in edges:
+            neighbours[a].append(b)
+            neighbours[b].append(a)
+        remove = np.zeros(n, dtype=bool)
+        blocked = np.zeros(n, dtype=bool)
+        for k in np.flatnonzero(candidate)[np.argsort(spacing[candidate], kind="stable")]:  # the most crowded first
+            if not blocked[k]:
+                remove[k] = True
+                blocked[neighbours[k]] = True
+        return particles.without(remove)
+
+    def _removable_on_boundary(self, mesh, size):
+        """Every interior particle, and the boundary particles where the outline is straight to ``FLAT`` of ``size^2``.
+
+        Removing a boundary particle ``p`` between its outline neighbours
+        ``a`` and ``b`` takes the triangle ``a p b`` off the body; where it is
+        flat (the machined surface, the chip's faces) that is negligible.
+        """
+        from ..mesh.topology import boundary_edges
+
+        ok = np.ones(len(size), dtype=bool)
+        edges = boundary_edges(mesh.triangles)
+        ok[edges.ravel()] = False
+        into = np.full(len(size), -1)
+        out = np.full(len(size), -1)
+        count = np.bincount(edges.ravel(), minlength=len(size))
+        into[edges[:, 1]] = edges[:, 0]
+        out[edges[:, 0]] = edges[:, 1]
+        simple = np.flatnonzero((count == 2) & (into >= 0) & (out >= 0))
+        a, p, b = mesh.points[into[simple]], mesh.points[simple], mesh.points[out[simple]]
+        bump = 0.5 * np.abs((p[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1]) - (p[:, 1] - a[:, 1]) * (b[:, 0] - a[:, 0]))
+        ok[simple[bump <= FLAT * size[simple] ** 2]] = True
+        return ok
+
     def element_reference(self, particles, mesh, elements=slice(None)):
         """The smaller of the particles' reference area and the field's ``h^2 / 2`` at the element's centroid."""
         own = super().element_reference(particles, mesh, elements)
-        if mesh.tool is None:  # no edge, no field: the paper's insertion
-            return own
         centroids = particles.x[mesh.triangles[elements]].mean(axis=1)
-        edge = self.edge_size if self.edge_size is not None else self.edge_fraction * np.sqrt(2.0 * own)
-        size = edge + self.grading * self.edge_distance(centroids, mesh.tool)
-        return np.minimum(own, 0.5 * size**2)
+        return 0.5 * self.size_at(centroids, np.sqrt(2.0 * own), mesh.tool) ** 2
