@@ -222,6 +222,14 @@ def _same_run(a_dir, b_dir, name):
     "example, extra",
     [
         ("cutting_apfem_alpha2.toml", []),  # inserted particles: appended ids and reference areas
+        # particles inserted and removed again, free nodes moved onto the tool: the id floor, the moved positions
+        (
+            "cutting_apfem_alpha1.toml",
+            [
+                'strategies.refine={ kind = "size-field", edge_size = 0.0125, coarsen_below = 0.65 }',
+                "tool.bad_elements=move",
+            ],
+        ),
         (
             "cutting_pfem_alpha1.toml",
             [
@@ -240,7 +248,15 @@ def test_resume_continues_exactly_with_insertion_and_augmented_contact(tmp_path,
     assert whole.converged
     resumed = _interrupted_then_resumed(scene, tmp_path / "resumed", at_step=6)
     assert resumed.converged
-    if "apfem" in example:
+    if extra and "size-field" in extra[0]:
+        h = whole.history
+        assert h["n_removed"][6:].sum() > 0 and h["n_inserted"].sum() > 0
+        assert len(np.unique(whole.particles.ids)) == len(whole.particles.ids)
+        # the area account closes in the steps that remove particles too (their effect is in area_remeshed)
+        before = np.concatenate([[4.95], h["volume"][:-1]])
+        account = h["area_remeshed"] - h["area_dropped"] - h["area_detached"] + h["area_moved"] + h["area_solve"]
+        np.testing.assert_allclose(h["volume"] - before, account, rtol=0, atol=1e-11)
+    elif "apfem" in example:
         assert whole.history["n_inserted"].sum() > 0
     else:
         assert whole.history["augmentations"].sum() > 0
