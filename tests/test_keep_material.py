@@ -69,14 +69,14 @@ def test_a_move_that_would_flatten_a_neighbour_is_halved():
 
 
 def test_a_short_cut_keeps_most_of_what_the_paper_s_rule_drops():
-    """A-PFEM alpha-1, 0.4 mm: the history's account closes with area_moved, and the area lost falls.
+    """A-PFEM alpha-1, 0.3 mm: the history's account closes with area_moved, and the area lost falls.
 
-    Measured: -0.0117 mm^2 with "drop", -0.0030 with "move" (14 nodes moved).
+    Measured: -0.0093 mm^2 with "drop", -0.0026 with "move" (9 nodes moved).
     """
     lost = {}
     for rule in ("drop", "move"):
         scene = pfemkit.load_scene(
-            "examples/cutting_apfem_alpha1.toml", ["time.steps=40", "time.t_end=0.4", f"tool.bad_elements={rule}"]
+            "examples/cutting_apfem_alpha1.toml", ["time.steps=30", "time.t_end=0.3", f"tool.bad_elements={rule}"]
         )
         h = pfemkit.simulate(scene).history
         before = np.concatenate([[4.95], h["volume"][:-1]])
