@@ -100,3 +100,11 @@ def test_growing_differences_are_divergence_not_an_order():
     assert g.behaviour is Behaviour.DIVERGENT and g.order == pytest.approx(-1.0, rel=1e-12)
     assert math.isnan(g.extrapolated) and math.isnan(g.gci_fine)
     assert observed_order(40.0, 20.0, 10.0, 2.0, 2.0)[0] == pytest.approx(-1.0, rel=1e-12)
+
+
+def test_an_order_far_from_the_method_s_is_flagged():
+    """The shear angles of one A-PFEM series (29.41, 27.59, 25.79 deg at 0.1, 0.0707, 0.05): p = 0.036."""
+    g = grid_convergence([0.1, 0.0707, 0.05], [29.408, 27.586, 25.788])
+    assert g.behaviour is Behaviour.MONOTONE and g.order < 0.5 and not g.plausible
+    assert g.as_dict()["order_plausible"] is False
+    assert grid_convergence([0.1, 0.05, 0.025], power_law(1.0, 1.0, 2.0, [0.1, 0.05, 0.025])).plausible

@@ -100,7 +100,7 @@ def test_work_precision_study_on_a_local_cluster(tmp_path):
     assert len(good) == 8
     # the force reference: the extrapolated force of the monotone variant with the smaller GCI, else the finest PFEM run
     grids = {v: g["cutting_force"] for v, g in result.convergence.items()}
-    monotone = {v: g for v, g in grids.items() if g.behaviour.value == "monotone"}
+    monotone = {v: g for v, g in grids.items() if g.plausible}
     if monotone:
         best = min(monotone, key=lambda v: monotone[v].gci_fine)
         assert ref["force_reference"] == "extrapolated" and ref["variant"] == best

@@ -209,7 +209,8 @@ def _convergence_line(g) -> str:
 
     if g.behaviour is not Behaviour.MONOTONE:
         return g.behaviour.value
-    return f"order {g.order:.2f}, extrapolated {g.extrapolated:.2f}, GCI {100 * g.gci_fine:.2f} %"
+    line = f"order {g.order:.2f}, extrapolated {g.extrapolated:.2f}, GCI {100 * g.gci_fine:.2f} %"
+    return line if g.plausible else line + " (order outside 0.5-4: not in the asymptotic range)"
 
 
 def _bench(args):

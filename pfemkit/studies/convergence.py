@@ -18,7 +18,11 @@ asymptotic range. A sign change of the differences (``s < 0``) is
 oscillatory convergence, differences that grow as the spacing shrinks (the
 bracket ``ln |e32 / e21| + q(p)`` negative, which the absolute value would
 hide) are divergence, and equal values are already converged; none of
-these gives an order, and the result says so instead of extrapolating.
+these gives an order, and the result says so instead of extrapolating. A monotone
+sequence whose observed order lies outside ``PLAUSIBLE_ORDERS`` (0.5 to 4,
+about the formal orders of P1 and P2 elements) is extrapolated but flagged
+(:attr:`GridConvergence.plausible`): such an order says the runs are not
+yet in the asymptotic range, and its extrapolation can be far off.
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ import math
 from dataclasses import dataclass
 
 SAFETY_FACTOR = 1.25  # Roache's Fs for a three-grid study
+PLAUSIBLE_ORDERS = (0.5, 4.0)  # an observed order outside this says the runs are not in the asymptotic range
 
 
 class Behaviour(enum.Enum):
@@ -53,6 +58,12 @@ class GridConvergence:
     gci_coarse: float = math.nan  # GCI32 from the next triplet (four or more resolutions)
     asymptotic_ratio: float = math.nan  # GCI32 / (r21^p GCI21): near 1 in the asymptotic range
 
+    @property
+    def plausible(self) -> bool:
+        """Whether the observed order lies in :data:`PLAUSIBLE_ORDERS`: outside it, extrapolation is not to be trusted."""
+        low, high = PLAUSIBLE_ORDERS
+        return self.behaviour is Behaviour.MONOTONE and low <= self.order <= high
+
     def as_dict(self) -> dict:
         """Plain data (``None`` for what is undefined) for JSON."""
         clean = lambda v: None if isinstance(v, float) and not math.isfinite(v) else v  # noqa: E731
@@ -65,6 +76,7 @@ class GridConvergence:
             "gci_fine_percent": clean(100.0 * self.gci_fine),
             "gci_coarse_percent": clean(100.0 * self.gci_coarse),
             "asymptotic_ratio": clean(self.asymptotic_ratio),
+            "order_plausible": self.plausible,
         }
 
 

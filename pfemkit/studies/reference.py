@@ -26,14 +26,12 @@ def convergence(rows) -> dict:
 
 def add_errors(rows, grids=None):
     """Errors of every row (see the module docstring); returns the reference (a row with ``force_reference``)."""
-    from .convergence import Behaviour
-
     ok = [r for r in rows if r.get("converged") and "cutting_force" in r]
     if not ok:
         return None
     grids = convergence(rows) if grids is None else grids
     monotone = [(g["cutting_force"].gci_fine, v) for v, g in grids.items()
-                if "cutting_force" in g and g["cutting_force"].behaviour is Behaviour.MONOTONE]  # fmt: skip
+                if "cutting_force" in g and g["cutting_force"].plausible]  # fmt: skip
     variant = min(monotone)[1] if monotone else None
     pool = [r for r in ok if r["variant"] == (variant or "pfem")] or ok
     ref = dict(min(pool, key=lambda r: r["value"]), force_reference="finest run")

@@ -14,8 +14,8 @@ cutting and thrust forces, chip thickness and shear angle. Errors are
 measured
 
 * for the mean steady cutting force (the last half of the cut): against the
-  extrapolated value of the variant whose force converges monotonically
-  with the smallest index, or, when none does, against the finest run of
+  extrapolated value of the variant whose force converges monotonically,
+  at a plausible order, with the smallest index, or, when none does, against the finest run of
   the PFEM variant (or of the only variant given); the reference says which;
 * for σxx at fixed sample points around the cutting edge (in the tool's
   frame, which is fixed): against the finest run of that variant, RMS over
