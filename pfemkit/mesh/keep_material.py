@@ -7,12 +7,16 @@ the part of it that lies outside the tool too: material, about ``h^2`` per
 event, so an area lost in proportion to the length of cut
 (docs/machining.md, "Where the area goes").
 
-Here ``C`` moves onto the tool outline (its closest point there) instead.
+Here ``C`` moves onto the tool outline instead: to its closest point there,
+``clearance`` outside along the normal (the loop uses 0.01 h, as the
+refiner's tool points: a node exactly on a corner of the edge's chords,
+where the normal jumps, stopped a perfectly plastic cut).
 Let ``A``, ``B`` be the element's nodes on the tool. The elements round
 ``C`` other than ``ABC`` cover the polygon bounded by their outer chain
 and ``A C B``; moving ``C`` to ``C'`` inside ``ABC`` changes their area by
 ``|ABC| - |ABC'|``, and ``ABC'``, three points on the boundary of a convex
-tool, lies inside the tool. So the material outside the tool is kept, and
+tool, lies inside the tool. So the material outside the tool is kept (up to
+the clearance's sliver, ``clearance |AB| / 2``), and
 only what lay inside the tool (never material) goes with the deleted
 element. A move that would invert or flatten an element round ``C`` is
 halved until it does not (and left out after three halvings); prescribed
@@ -34,13 +38,14 @@ MIN_AREA_FRACTION = 0.05  # a moved element keeps at least this share of its are
 HALVINGS = 3
 
 
-def moved_onto_tool(tool, points, triangles, bad, on_tool, fixed):
+def moved_onto_tool(tool, points, triangles, bad, on_tool, fixed, clearance=0.0):
     """``(points, moved)``: ``points`` with the free node of each bad element moved onto ``tool``.
 
     ``triangles`` is the remesh (counter-clockwise), ``bad`` the mask of its
     bad elements, ``on_tool`` the mask of the particles that count as on the
-    tool, ``fixed`` that of the particles that must not move. Returns a new
-    array and the indices of the particles moved.
+    tool, ``fixed`` that of the particles that must not move; a node goes
+    ``clearance`` outside the outline, along its normal. Returns a new array
+    and the indices of the particles moved.
     """
     x = np.array(points, dtype=float)
     free = triangles[bad][~on_tool[triangles[bad]]]
@@ -49,7 +54,8 @@ def moved_onto_tool(tool, points, triangles, bad, on_tool, fixed):
     if len(candidates) == 0:
         return x, candidates
     kept = triangles[~bad]
-    target = tool.contact_closest(x[candidates])[0].point
+    near = tool.contact_closest(x[candidates])[0]
+    target = near.point + clearance * near.normal
     moved = []
     for node, goal in zip(candidates, target):
         star = kept[np.any(kept == node, axis=1)]
