@@ -71,7 +71,7 @@ def test_a_move_that_would_flatten_a_neighbour_is_halved():
 def test_a_short_cut_keeps_most_of_what_the_paper_s_rule_drops():
     """A-PFEM alpha-1, 0.3 mm: the history's account closes with area_moved, and the area lost falls.
 
-    Measured: -0.0093 mm^2 with "drop", -0.0026 with "move" (9 nodes moved).
+    Measured: -0.0093 mm^2 with "drop", -0.0033 with "move" (9 nodes moved).
     """
     lost = {}
     for rule in ("drop", "move"):
