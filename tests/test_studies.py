@@ -32,6 +32,12 @@ def test_family_sets_the_variant_and_the_value():
     assert runs[2].source["strategies"]["refine"]["kind"] == "gauss-point"  # the scene's own options kept
     assert runs[3].source["domain"]["spacing"] == 0.1
     assert len({r.source["name"] for r in runs}) == 4
+    # the adaptive variant: the size field at a quarter of the element size, a valid scene at every spacing
+    adaptive = family(os.path.join(EXAMPLES, "cutting_apfem_alpha2.toml"), "domain.spacing", [0.1], ["adaptive"])
+    assert adaptive[0].source["strategies"]["refine"] == {"kind": "size-field", "edge_fraction": 0.25}
+    assert pfemkit.load_scene(adaptive[0].source).strategies["refine"].name == "size-field"
+    with pytest.raises(pfemkit.PfemkitError, match="allowed: pfem, apfem, adaptive"):
+        family(os.path.join(EXAMPLES, "cutting_apfem_alpha2.toml"), "domain.spacing", [0.1], ["uniform"])
 
 
 def test_claims_are_read_off_the_table():

@@ -56,7 +56,7 @@ def _parser():
     stu = sub.add_parser("study", help="error against run time over spacings, PFEM and A-PFEM, on Dask")
     stu.add_argument("scene", help="scene file (TOML)")
     stu.add_argument("--vary", required=True, metavar="KEY=V1,V2,...", help="e.g. domain.spacing=0.15,0.12,0.1,0.08")
-    stu.add_argument("--variants", default="pfem,apfem", help="comma-separated: pfem, apfem")
+    stu.add_argument("--variants", default="pfem,apfem", help="comma-separated: pfem, apfem, adaptive (size-field)")
     stu.add_argument("--out", required=True, help="output directory (runs are cached there by scene hash)")
     stu.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler")
     stu.add_argument("--workers", type=int, default=None, help="LocalCluster workers (default: one per core)")

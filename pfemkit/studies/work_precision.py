@@ -35,7 +35,13 @@ from .reference import add_errors, convergence
 
 log = logging.getLogger(__name__)
 
-VARIANTS = {"pfem": "none", "apfem": "gauss-point"}
+VARIANTS = {
+    "pfem": "none",
+    "apfem": "gauss-point",
+    # the edge at a quarter of the cloud's element size, so the edge is refined with the spacing
+    "adaptive": {"kind": "size-field", "edge_fraction": 0.25},
+}
+"""The study's variants: the refiner each sets (a scene that already uses that kind keeps its options)."""
 
 
 @dataclass(frozen=True)
@@ -67,8 +73,9 @@ def family(scene_path, key, values, variants):
         for value in values:
             data = json.loads(json.dumps(base))
             strategies = data.setdefault("strategies", {})
-            if current_kind != VARIANTS[variant]:
-                strategies["refine"] = VARIANTS[variant]
+            wanted = VARIANTS[variant]
+            if current_kind != (wanted["kind"] if isinstance(wanted, dict) else wanted):
+                strategies["refine"] = json.loads(json.dumps(wanted))
             node = data
             parts = key.split(".")
             for part in parts[:-1]:
