@@ -7,6 +7,7 @@ points (see :mod:`pfemkit.plugins`), as a third party's would be.
 
 from .base import (
     BoundaryDetector,
+    CloudMesh,
     CloudScale,
     ContactModel,
     ContactReport,
@@ -19,6 +20,7 @@ from .base import (
 
 __all__ = [
     "BoundaryDetector",
+    "CloudMesh",
     "CloudScale",
     "ContactModel",
     "ContactReport",
