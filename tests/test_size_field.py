@@ -165,6 +165,16 @@ def test_the_driver_refuses_a_coarsening_that_drops_the_initial_cloud():
     bad = Parts(**{**parts.__dict__, "refine": DropsTheFirst(edge_size=0.01)})
     with pytest.raises(PfemkitError, match="coarsening keeps the initial cloud"):
         coarsen(bad, p, scene.domain.triangles)
+
+    class AddsOne(SizeFieldInsertion):
+        def coarsen(self, particles, mesh):
+            return particles.appended(
+                X0=particles.x[:1], x=particles.x[:1], v=particles.v[:1], state=particles.state[:1],
+                pressure=particles.pressure[:1], reference_area=particles.reference_area[:1],
+            )  # fmt: skip
+
+    with pytest.raises(PfemkitError, match="coarsening keeps the initial cloud"):
+        coarsen(Parts(**{**parts.__dict__, "refine": AddsOne(edge_size=0.01)}), p, scene.domain.triangles)
     kept, n = coarsen(
         Parts(**{**parts.__dict__, "refine": SizeFieldInsertion(edge_size=0.01)}), p, scene.domain.triangles
     )

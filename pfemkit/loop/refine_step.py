@@ -74,14 +74,14 @@ def coarsen(parts: Parts, particles: Particles, triangles: np.ndarray) -> tuple[
     if kept is particles:
         return particles, 0
     n0 = view.n_initial
-    position = np.searchsorted(particles.ids, kept.ids) if isinstance(kept, Particles) else None
+    ids = kept.ids if isinstance(kept, Particles) else None
+    # the cloud's ids increase down its rows, so a subsequence in order is a subset with increasing ids
     ordered = (
-        position is not None
-        and len(kept) >= n0
-        and np.array_equal(kept.ids[:n0], particles.ids[:n0])
-        and np.all(position < len(particles))
-        and np.array_equal(particles.ids[np.minimum(position, len(particles) - 1)], kept.ids)
-        and np.all(np.diff(position) > 0)
+        ids is not None
+        and len(ids) >= n0
+        and np.array_equal(ids[:n0], particles.ids[:n0])
+        and bool(np.all(np.isin(ids, particles.ids)))
+        and bool(np.all(np.diff(ids) > 0))
     )
     if not ordered:
         label = parts.scene.strategies["refine"].label
