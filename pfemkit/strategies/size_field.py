@@ -108,16 +108,15 @@ class SizeFieldInsertion(GaussPointInsertion):
         candidate &= self._removable_on_boundary(mesh, size)
         if not candidate.any():
             return particles
-        neighbours = [[] for _ in range(n)]
-        for a, b in edges:
-            neighbours[a].append(b)
-            neighbours[b].append(a)
+        from scipy.sparse import csr_matrix
+
+        graph = csr_matrix((np.ones(2 * len(edges)), (edges.ravel(), edges[:, ::-1].ravel())), shape=(n, n))
         remove = np.zeros(n, dtype=bool)
         blocked = np.zeros(n, dtype=bool)
         for k in np.flatnonzero(candidate)[np.argsort(spacing[candidate], kind="stable")]:  # the most crowded first
             if not blocked[k]:
                 remove[k] = True
-                blocked[neighbours[k]] = True
+                blocked[graph.indices[graph.indptr[k] : graph.indptr[k + 1]]] = True
         return particles.without(remove)
 
     def _removable_on_boundary(self, mesh, size):
