@@ -13,6 +13,13 @@ top surface; ``g`` is the rake angle.
   rows, so a chip lifted off the rake face keeps its thickness.
 * **Chip thickness ratio** ``r = t0 / t_c`` and the **shear angle** of
   the thin-shear-plane model (Merchant): ``tan(phi) = r cos(g) / (1 - r sin(g))``.
+* **Depth of cut taken** ``t_m``: ``top`` minus the height of the machined
+  surface behind the edge (the highest mesh node between ``0.5 t0`` and
+  ``2 t0`` past the tool's lowest point and below ``t0 / 2`` above it,
+  where only the workpiece under the clearance face can be). A cut
+  whose particles separate at the edge leaves the surface at the particle
+  row that passes under the edge, so ``t_m`` differs from ``t0`` by up to
+  a spacing; docs/convergence.md measures what that does to the force.
 * **Contact length**: along the rake face from where it meets the edge's
   arc, to the farthest particle carrying a contact force (the arc itself is
   not counted).
@@ -46,6 +53,7 @@ class ChipMeasures:
     shear_angle: float  # degrees
     contact_length: float  # mm
     rake_friction_ratio: float
+    cut_depth: float = NAN  # mm, the depth of cut the machined surface shows
 
 
 def chip_thickness(points, triangles, tool, *, top, t0, band=(1.0, 2.0), reach=4.0):
@@ -62,6 +70,20 @@ def chip_thickness(points, triangles, tool, *, top, t0, band=(1.0, 2.0), reach=4
     if np.count_nonzero(chosen) < 2:
         return NAN
     return float(off[chosen].max() - off[chosen].min())
+
+
+def cut_depth(points, triangles, tool, *, top, t0):
+    """``top`` minus the machined surface's height behind the edge (``nan`` before the cut has passed the edge)."""
+    nodes = np.unique(np.asarray(triangles, dtype=np.int64))
+    if len(nodes) == 0:
+        return NAN
+    p = np.asarray(points)[nodes]
+    tip = tool.lowest_point
+    past = p[:, 0] - tip[0]
+    behind = (past >= 0.5 * t0) & (past <= 2.0 * t0) & (p[:, 1] < tip[1] + 0.5 * t0)
+    if not np.any(behind):
+        return NAN
+    return float(top - p[behind, 1].max())
 
 
 def shear_angle(ratio, rake_angle):
@@ -112,6 +134,7 @@ def measure(points, triangles, forces, tool, *, top, t0) -> ChipMeasures:
         shear_angle=shear_angle(ratio, tool.rake_angle),
         contact_length=contact_length(points, forces, tool),
         rake_friction_ratio=rake_friction_ratio(points, forces, tool),
+        cut_depth=cut_depth(points, triangles, tool, top=top, t0=t0),
     )
 
 

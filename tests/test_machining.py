@@ -65,6 +65,23 @@ def test_contact_length_and_friction_ratio_on_the_rake_face():
     assert machining.contact_length(points, np.zeros((4, 2)), TOOL) == 0.0
 
 
+@pytest.mark.parametrize("surface", [0.4, 0.45, 0.4321])
+def test_cut_depth_is_the_machined_surface_behind_the_edge(surface):
+    tip = TOOL.lowest_point
+    # the workpiece past the edge, its top at `surface`; and a chip on the rake face, which must not count
+    x = tip[0] + np.linspace(-0.3, 1.5, 37)
+    y = np.linspace(0.0, surface, 9)
+    X, Y = np.meshgrid(x, y)
+    block = np.column_stack([X.ravel(), Y.ravel()])
+    chip, chip_triangles = _strip(0.5)
+    points = np.vstack([block, chip])
+    triangles = np.vstack([Delaunay(block).simplices, chip_triangles + len(block)])
+    assert machining.cut_depth(points, triangles, TOOL, top=TOP, t0=T0) == pytest.approx(TOP - surface, abs=1e-12)
+    # before the cut has passed the edge there is no machined surface to read
+    ahead = block[block[:, 0] < tip[0]]
+    assert math.isnan(machining.cut_depth(ahead, Delaunay(ahead).simplices, TOOL, top=TOP, t0=T0))
+
+
 def test_steadiness_of_known_histories():
     x = np.linspace(0.0, 4.0, 401)
     flat = machining.steadiness(x, np.full_like(x, 300.0), window=0.5)
@@ -148,6 +165,9 @@ def test_a_long_perfectly_plastic_cut_is_steady_and_near_merchant(tmp_path):
     phi = float(np.nanmean(h["shear_angle"][last]))
     ratio = h["chip_thickness_ratio"]
     assert 0.4 < np.nanmean(ratio[last]) < 0.7
+    # the machined surface is the particle row below the edge's lowest point (y = 0.4 on this grid of 0.1),
+    # pressed down by a few micrometres: the cut takes 0.5 mm, not the scene's 0.45 (docs/convergence.md)
+    assert np.all(np.abs(h["cut_depth"][last] - 0.5) < 0.005)
     assert abs(machining.steadiness(travel, ratio, window=0.5).change) < 0.03
     g = math.radians(10.0)
     k = 450.0 / math.sqrt(3.0)

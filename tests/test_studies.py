@@ -9,7 +9,7 @@ import pytest
 
 import pfemkit
 from pfemkit.studies.compare import claims, compare
-from pfemkit.studies.work_precision import family, interpolate, sample_points, study
+from pfemkit.studies.work_precision import family, interpolate, sample_points, study, unequal_cut_depths
 
 EXAMPLES = os.path.join(os.path.dirname(__file__), "..", "examples")
 SHORT = ["time.steps=20", "time.t_end=0.2", "output.every=10"]
@@ -55,6 +55,19 @@ def test_family_sets_the_variant_and_the_value():
     assert pfemkit.load_scene(adaptive[0].source).strategies["refine"].name == "size-field"
     with pytest.raises(pfemkit.PfemkitError, match="allowed: pfem, apfem, adaptive"):
         family(os.path.join(EXAMPLES, "cutting_apfem_alpha2.toml"), "domain.spacing", [0.1], ["uniform"])
+
+
+def test_a_family_that_cuts_different_depths_is_named():
+    # measured (docs/convergence.md): PFEM at 0.1, 0.0692 and 0.05 cut 0.50, 0.485 and 0.45 mm
+    rows = [
+        {"variant": "pfem", "value": h, "cut_depth": d} for h, d in ((0.1, 0.5012), (0.0692, 0.485), (0.05, 0.4502))
+    ]
+    rows += [{"variant": "apfem", "value": h, "cut_depth": d} for h, d in ((0.1, 0.4512), (0.05, 0.4499))]
+    note = unequal_cut_depths(rows)
+    assert note.startswith("pfem took depths of cut 0.501, 0.485, 0.450 mm") and "apfem" not in note
+    # within 1 %, or nothing to compare: no warning
+    assert unequal_cut_depths(rows[3:]) == ""
+    assert unequal_cut_depths([{"variant": "pfem", "value": 0.1, "cut_depth": float("nan")}] + rows[:1]) == ""
 
 
 def test_claims_are_read_off_the_table():

@@ -206,6 +206,7 @@ def _study(args):
         print(
             f"{r['variant']:>6} {key}={r['value']:<8g} particles={r.get('n_particles', '-')!s:>6} "
             f"wall={r.get('wall_time', float('nan')):8.1f}s Fc={r.get('cutting_force', float('nan')):8.2f} "
+            f"depth={r.get('cut_depth', float('nan')):.3f} "
             f"err_F={r.get('force_error', float('nan')):.3g} err_sxx={r.get('sigma_error', float('nan')):.3g}"
             + ("" if r.get("converged") else f"  FAILED: {r.get('message')}")
         )

@@ -73,6 +73,10 @@ COLUMNS = {
     "shear_angle": ("deg", "shear angle of the thin-shear-plane model from the chip ratio (with a cutting tool)"),
     "contact_length": ("mm", "tool-chip contact length along the rake face (with a cutting tool)"),
     "rake_friction_ratio": ("1", "sum |f_t| / sum |f_n| of the contact forces on the rake face (with a cutting tool)"),
+    "cut_depth": (
+        "mm",
+        "depth of cut taken: initial top minus the machined surface behind the edge (with a cutting tool)",
+    ),
     "temperature_max": ("K", "highest particle temperature at the end of the step (with [thermal])"),
     "temperature_mean": ("K", "capacity-weighted mean temperature of the step's mesh at its end (with [thermal])"),
     "heat_generated": (
@@ -110,6 +114,7 @@ MEASURED_WHEN_POSSIBLE = (
     "shear_angle",
     "contact_length",
     "rake_friction_ratio",
+    "cut_depth",
 )
 """Columns that are ``nan`` in a step where there is nothing to measure (no chip yet, no contact on the rake face)."""
 

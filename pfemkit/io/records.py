@@ -138,6 +138,7 @@ def _chip_columns(scene, particles, mesh, outcome):
         "shear_angle": m.shear_angle,
         "contact_length": m.contact_length,
         "rake_friction_ratio": m.rake_friction_ratio,
+        "cut_depth": m.cut_depth,
     }
 
 

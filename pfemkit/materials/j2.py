@@ -17,9 +17,12 @@ Hardening: ``sigma_y(a) = sigma_Y + (sigma_inf - sigma_Y)(1 - exp(-delta a)) + K
 Without ``saturation_stress`` it is the paper's linear law and the return has
 a closed form; otherwise a scalar Newton iteration per point (vectorised).
 
-The consistent tangent is the exact derivative of this algorithm; pfemkit
-obtains it by complex-step differentiation, so every operation here is
-analytic and the elastic/plastic branch is chosen on real parts only.
+The consistent tangent is the exact derivative of this algorithm. For the
+plane-strain kernel it is written out in closed form
+(:mod:`pfemkit.materials.plane_tangent`); the complex-step derivative of
+:mod:`pfemkit.fem.tangent` is its test oracle and the tangent of a plugin's
+material, so every operation here stays analytic and the elastic/plastic
+branch is chosen on real parts only.
 """
 
 from dataclasses import dataclass

@@ -130,7 +130,7 @@ def run_member(source, directory, rerun=False):
             wall_time=float(run.summary["wall_time"]),
             cutting_force=float(h["tool_force_x"][steady].mean()),
             thrust_force=float(h["tool_force_y"][steady].mean()),
-            **{name: _finite_mean(h, name, steady) for name in ("chip_thickness", "shear_angle")},
+            **{name: _finite_mean(h, name, steady) for name in ("chip_thickness", "shear_angle", "cut_depth")},
             sigma_xx=interpolate(last.points, last.triangles, last.point_data["sigma_xx"], queries).tolist(),
         )
     except Exception as exc:  # a failed run is reported, not raised: the study goes on
@@ -207,6 +207,29 @@ def execute(members, out, *, scheduler=None, workers=None, rerun=False):
     return rows
 
 
+CUT_DEPTH_SPREAD = 0.01
+"""Relative spread of the depths of cut taken within a variant above which the study warns."""
+
+
+def unequal_cut_depths(rows) -> str:
+    """A one-line warning when a variant's runs took depths of cut differing by more than 1 % ('' otherwise).
+
+    With separation at the edge the machined surface is the particle row
+    that passes under it, so a spacing that moves the rows against the
+    edge changes the depth the run cuts (docs/convergence.md).
+    """
+    notes = []
+    for variant in dict.fromkeys(r["variant"] for r in rows):
+        depths = [(r["value"], r.get("cut_depth", float("nan"))) for r in rows if r["variant"] == variant]
+        finite = [d for _, d in depths if np.isfinite(d)]
+        if len(finite) >= 2 and (max(finite) - min(finite)) > CUT_DEPTH_SPREAD * max(finite):
+            listed = ", ".join(f"{d:.3f}" for _, d in depths)
+            notes.append(f"{variant} took depths of cut {listed} mm over the family")
+    if not notes:
+        return ""
+    return "; ".join(notes) + ": its forces compare cuts of different depth (docs/convergence.md, the depth of cut)"
+
+
 def _run_key(source, scene_hash, load_scene):
     """The cache directory name of a member: its scene hash (an invalid scene still gets one)."""
     import hashlib
@@ -224,7 +247,7 @@ def write_study(rows, ref, out, key, grids=None):
     import csv
 
     cols = ["variant", key, "n_particles", "n_particles_final", "wall_time", "cutting_force", "thrust_force",
-            "chip_thickness", "shear_angle", "force_error", "sigma_error", "converged", "reused", "message",
+            "chip_thickness", "shear_angle", "cut_depth", "force_error", "sigma_error", "converged", "reused", "message",
             "directory"]  # fmt: skip
     import io
 
@@ -285,6 +308,9 @@ def study(
     members = family(scene, key, values, variants)
     check_cluster(scheduler, workers)
     rows = execute(members, out, scheduler=scheduler, workers=workers, rerun=rerun)
+    unequal = unequal_cut_depths(rows)
+    if unequal:
+        log.warning("study: %s", unequal)
     grids = convergence(rows)
     ref = add_errors(rows, grids)
     write_study(rows, ref, out, key, grids)
