@@ -48,6 +48,8 @@ def test_every_history_column_has_a_unit_and_the_summary_and_docs_say_it(cli_run
     # the steady state of the cutting force, for a cut at the scene's speed (1 mm/s)
     assert summary["cutting_speed"] == 1.0 and set(summary["cutting_force"]) >= {"mean", "steady", "window_mm"}
     assert summary["cutting_force"]["steady"] in (True, False) and summary["cutting_force"]["window_mm"][1] == 0.04
+    # 0.04 mm of cut: the cut has not yet passed the edge, so there is no machined surface to read a depth off
+    assert summary["cutting_force"]["cut_depth_mm"] is None
     # the six columns the review found undocumented, and every fixed one, are in docs/output.md
     with open(os.path.join(ROOT, "docs", "output.md"), encoding="utf-8") as fh:
         page = fh.read()

@@ -99,11 +99,17 @@ def _steady_state(history, speed) -> dict:
 
     state = steady_cut(history["time"], history["tool_force_x"], speed)
     finite = lambda v: float(f"{v:.12g}") if np.isfinite(v) else None  # noqa: E731  (JSON has no nan)
+    depth = float("nan")
+    if "cut_depth" in history.columns and np.isfinite(state.window[0]):
+        travel = speed * np.asarray(history["time"], dtype=float)
+        inside = np.asarray(history["cut_depth"], dtype=float)[(travel > state.window[0]) & (travel <= state.window[1])]
+        depth = float(np.mean(inside[np.isfinite(inside)])) if np.isfinite(inside).any() else depth
     return {
         "mean": finite(state.mean),
         "change_percent": finite(100.0 * state.change),
         "window_mm": [finite(state.window[0]), finite(state.window[1])],
         "steady": state.steady,
+        "cut_depth_mm": finite(depth),
         "rule": "mean over the last quarter of the cut after first contact against the quarter before: steady if < 1 %",
     }
 

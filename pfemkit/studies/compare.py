@@ -141,7 +141,7 @@ def _steady_and_chip(run, window, steady):
         "cutting_force_steady": state.steady,
         "cutting_force_change_percent": 100.0 * state.change,
     }
-    for column in ("chip_thickness_ratio", "shear_angle", "contact_length"):
+    for column in ("chip_thickness_ratio", "shear_angle", "contact_length", "cut_depth"):
         values = h[column][steady] if column in h.columns and steady.any() else np.array([])
         values = values[np.isfinite(values)]
         out[f"{column}_mean"] = float(values.mean()) if len(values) else float("nan")
