@@ -9,7 +9,8 @@ import pytest
 
 import pfemkit
 from pfemkit.studies.compare import claims, compare
-from pfemkit.studies.work_precision import family, interpolate, sample_points, study, unequal_cut_depths
+from pfemkit.studies.reference import unequal_cut_depths
+from pfemkit.studies.work_precision import family, interpolate, sample_points, study
 
 EXAMPLES = os.path.join(os.path.dirname(__file__), "..", "examples")
 SHORT = ["time.steps=20", "time.t_end=0.2", "output.every=10"]

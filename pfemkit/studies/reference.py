@@ -1,5 +1,7 @@
 """The study's reference and its errors: grid convergence per variant, then every run against it.
 
+Also whether a variant's runs cut the same depth (:func:`unequal_cut_depths`).
+
 See :mod:`pfemkit.studies.work_precision` for what is measured and
 :mod:`pfemkit.studies.convergence` for the procedure.
 """
@@ -51,3 +53,26 @@ def add_errors(rows, grids=None):
             else float("nan")
         )
     return ref
+
+
+CUT_DEPTH_SPREAD = 0.01
+"""Relative spread of the depths of cut taken within a variant above which the study warns."""
+
+
+def unequal_cut_depths(rows) -> str:
+    """A one-line warning when a variant's runs took depths of cut differing by more than 1 % ('' otherwise).
+
+    With separation at the edge the machined surface is the particle row
+    that passes under it, so a spacing that moves the rows against the
+    edge changes the depth the run cuts (docs/convergence.md).
+    """
+    notes = []
+    for variant in dict.fromkeys(r["variant"] for r in rows):
+        depths = [(r["value"], r.get("cut_depth", float("nan"))) for r in rows if r["variant"] == variant]
+        finite = [d for _, d in depths if np.isfinite(d)]
+        if len(finite) >= 2 and (max(finite) - min(finite)) > CUT_DEPTH_SPREAD * max(finite):
+            listed = ", ".join(f"{d:.3f}" for _, d in depths)
+            notes.append(f"{variant} took depths of cut {listed} mm over the family")
+    if not notes:
+        return ""
+    return "; ".join(notes) + ": its forces compare cuts of different depth (docs/convergence.md, the depth of cut)"

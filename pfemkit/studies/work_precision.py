@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..mesh.interpolation import p1_interpolate
-from .reference import add_errors, convergence
+from .reference import add_errors, convergence, unequal_cut_depths
 
 log = logging.getLogger(__name__)
 
@@ -205,29 +205,6 @@ def execute(members, out, *, scheduler=None, workers=None, rerun=False):
         if cluster is not None:
             cluster.close()
     return rows
-
-
-CUT_DEPTH_SPREAD = 0.01
-"""Relative spread of the depths of cut taken within a variant above which the study warns."""
-
-
-def unequal_cut_depths(rows) -> str:
-    """A one-line warning when a variant's runs took depths of cut differing by more than 1 % ('' otherwise).
-
-    With separation at the edge the machined surface is the particle row
-    that passes under it, so a spacing that moves the rows against the
-    edge changes the depth the run cuts (docs/convergence.md).
-    """
-    notes = []
-    for variant in dict.fromkeys(r["variant"] for r in rows):
-        depths = [(r["value"], r.get("cut_depth", float("nan"))) for r in rows if r["variant"] == variant]
-        finite = [d for _, d in depths if np.isfinite(d)]
-        if len(finite) >= 2 and (max(finite) - min(finite)) > CUT_DEPTH_SPREAD * max(finite):
-            listed = ", ".join(f"{d:.3f}" for _, d in depths)
-            notes.append(f"{variant} took depths of cut {listed} mm over the family")
-    if not notes:
-        return ""
-    return "; ".join(notes) + ": its forces compare cuts of different depth (docs/convergence.md, the depth of cut)"
 
 
 def _run_key(source, scene_hash, load_scene):
