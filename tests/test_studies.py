@@ -9,7 +9,7 @@ import pytest
 
 import pfemkit
 from pfemkit.studies.compare import claims, compare
-from pfemkit.studies.reference import unequal_cut_depths
+from pfemkit.studies.reference import unequal_cut_depths, unsteady_runs
 from pfemkit.studies.work_precision import family, interpolate, sample_points, study
 
 EXAMPLES = os.path.join(os.path.dirname(__file__), "..", "examples")
@@ -69,6 +69,18 @@ def test_a_family_that_cuts_different_depths_is_named():
     # within 1 %, or nothing to compare: no warning
     assert unequal_cut_depths(rows[3:]) == ""
     assert unequal_cut_depths([{"variant": "pfem", "value": 0.1, "cut_depth": float("nan")}] + rows[:1]) == ""
+
+
+def test_the_runs_that_did_not_reach_a_steady_force_are_named():
+    rows = [
+        {"variant": "pfem", "value": 0.1, "converged": True, "steady": True, "steady_change_percent": 0.4},
+        {"variant": "pfem", "value": 0.05, "converged": True, "steady": False, "steady_change_percent": 2.46},
+        {"variant": "apfem", "value": 0.1, "converged": True, "steady": False, "steady_change_percent": -1.5},
+        {"variant": "apfem", "value": 7.0, "converged": False, "message": "scene key 'domain.spacing' ..."},
+    ]
+    note = unsteady_runs(rows)
+    assert note.endswith("pfem 0.05 (+2.5 %), apfem 0.1 (-1.5 %)") and "7" not in note
+    assert unsteady_runs(rows[:1]) == ""
 
 
 def test_claims_are_read_off_the_table():
@@ -149,6 +161,11 @@ def test_work_precision_study_on_a_local_cluster(tmp_path):
     assert report["variants"]["pfem"]["cutting_force"]["spacings"] == [0.1, 0.13, 0.16, 0.2]
     for r in good:  # each error against the reference's force, as the table states it
         assert r["force_error"] == pytest.approx(abs(r["cutting_force"] - ref["cutting_force"]) / ref["cutting_force"])
+        # steady or not as the run's own summary judged it
+        summary = json.loads(open(os.path.join(r["directory"], "summary.json")).read())["cutting_force"]
+        assert r["steady"] == summary["steady"] and r["steady_change_percent"] == pytest.approx(
+            summary["change_percent"]
+        )
     with open(os.path.join(out, "study.csv"), newline="") as fh:
         table = list(csv.DictReader(fh))
     assert len(table) == 10 and os.path.getsize(os.path.join(out, "work_precision.png")) > 0

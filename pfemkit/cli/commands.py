@@ -207,7 +207,8 @@ def _study(args):
             f"{r['variant']:>6} {key}={r['value']:<8g} particles={r.get('n_particles', '-')!s:>6} "
             f"wall={r.get('wall_time', float('nan')):8.1f}s Fc={r.get('cutting_force', float('nan')):8.2f} "
             f"depth={r.get('cut_depth', float('nan')):.3f} "
-            f"err_F={r.get('force_error', float('nan')):.3g} err_sxx={r.get('sigma_error', float('nan')):.3g}"
+            + ("" if r.get("steady", True) else f"not steady ({r.get('steady_change_percent', float('nan')):+.1f} %) ")
+            + f"err_F={r.get('force_error', float('nan')):.3g} err_sxx={r.get('sigma_error', float('nan')):.3g}"
             + ("" if r.get("converged") else f"  FAILED: {r.get('message')}")
         )
     for variant, grids in (result.convergence or {}).items():

@@ -1,6 +1,7 @@
 """The study's reference and its errors: grid convergence per variant, then every run against it.
 
-Also whether a variant's runs cut the same depth (:func:`unequal_cut_depths`).
+Also whether a variant's runs cut the same depth (:func:`unequal_cut_depths`) and
+reached a steady force (:func:`unsteady_runs`).
 
 See :mod:`pfemkit.studies.work_precision` for what is measured and
 :mod:`pfemkit.studies.convergence` for the procedure.
@@ -76,3 +77,19 @@ def unequal_cut_depths(rows) -> str:
     if not notes:
         return ""
     return "; ".join(notes) + ": its forces compare cuts of different depth (docs/convergence.md, the depth of cut)"
+
+
+def unsteady_runs(rows) -> str:
+    """A one-line warning naming the finished runs whose cutting force was not steady ('' if none).
+
+    Steady as ``summary.json`` judges it: the mean over the last quarter of
+    the cut within 1 % of the quarter before (:func:`pfemkit.machining.steady_cut`).
+    """
+    rising = [
+        f"{r['variant']} {r['value']:g} ({r.get('steady_change_percent', float('nan')):+.1f} %)"
+        for r in rows
+        if r.get("converged") and not r.get("steady", True)
+    ]
+    if not rising:
+        return ""
+    return "not steady (the last quarter of the cut against the one before): " + ", ".join(rising)

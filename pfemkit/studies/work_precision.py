@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..mesh.interpolation import p1_interpolate
-from .reference import add_errors, convergence, unequal_cut_depths
+from .reference import add_errors, convergence, unequal_cut_depths, unsteady_runs
 
 log = logging.getLogger(__name__)
 
@@ -131,11 +131,22 @@ def run_member(source, directory, rerun=False):
             cutting_force=float(h["tool_force_x"][steady].mean()),
             thrust_force=float(h["tool_force_y"][steady].mean()),
             **{name: _finite_mean(h, name, steady) for name in ("chip_thickness", "shear_angle", "cut_depth")},
+            **_steadiness(run.summary),
             sigma_xx=interpolate(last.points, last.triangles, last.point_data["sigma_xx"], queries).tolist(),
         )
     except Exception as exc:  # a failed run is reported, not raised: the study goes on
         row["message"] = f"{type(exc).__name__}: {exc}"
     return row
+
+
+def _steadiness(summary) -> dict:
+    """Whether the run's cutting force was steady (``summary.json``: the last quarter of the cut against the one before)."""
+    state = summary.get("cutting_force") or {}
+    change = state.get("change_percent")
+    return {
+        "steady": bool(state.get("steady", False)),
+        "steady_change_percent": float("nan") if change is None else float(change),
+    }
 
 
 def _finite_mean(history, column, rows):
@@ -224,7 +235,7 @@ def write_study(rows, ref, out, key, grids=None):
     import csv
 
     cols = ["variant", key, "n_particles", "n_particles_final", "wall_time", "cutting_force", "thrust_force",
-            "chip_thickness", "shear_angle", "cut_depth", "force_error", "sigma_error", "converged", "reused", "message",
+            "chip_thickness", "shear_angle", "cut_depth", "steady", "steady_change_percent", "force_error", "sigma_error", "converged", "reused", "message",
             "directory"]  # fmt: skip
     import io
 
@@ -288,6 +299,9 @@ def study(
     unequal = unequal_cut_depths(rows)
     if unequal:
         log.warning("study: %s", unequal)
+    rising = unsteady_runs(rows)
+    if rising:
+        log.warning("study: %s", rising)
     grids = convergence(rows)
     ref = add_errors(rows, grids)
     write_study(rows, ref, out, key, grids)
