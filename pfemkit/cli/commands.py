@@ -189,7 +189,7 @@ def _study(args):
         raise PfemkitError(f"--vary must be KEY=V1,V2,... with at least two finite numbers, got {args.vary!r}")
     variants = [v.strip() for v in args.variants.split(",") if v.strip()]
     from ..io.folder import prepare_output
-    from ..studies.work_precision import check_cluster
+    from ..studies.cluster import check_cluster
 
     check_cluster(args.scheduler, args.workers)
 

@@ -25,12 +25,12 @@ measured
 import json
 import logging
 import os
-import re
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..mesh.interpolation import p1_interpolate
+from .cluster import check_cluster, client_for
 from .reference import add_errors, convergence, unequal_cut_depths, unsteady_runs
 
 log = logging.getLogger(__name__)
@@ -157,36 +157,6 @@ def _finite_mean(history, column, rows):
     return float(values[np.isfinite(values)].mean()) if np.isfinite(values).any() else float("nan")
 
 
-SCHEDULER = re.compile(r"(tcp|tls|inproc|ucx)://[^\s/]+(:\d{1,5})?|[A-Za-z0-9.\-\[\]:]+:\d{1,5}")
-"""What a ``--scheduler`` address looks like: ``tcp://host:port``, ``tls://host:port`` or ``host:port``."""
-
-
-def check_cluster(scheduler, workers):
-    """Refuse a ``--workers`` count or a ``--scheduler`` address that cannot work, before any work."""
-    from ..errors import PfemkitError
-
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256):
-        raise PfemkitError(f"--workers must be a whole number from 1 to 256, got {workers!r}")
-    if scheduler is not None and not SCHEDULER.fullmatch(scheduler):
-        raise PfemkitError(f"--scheduler {scheduler!r} is not an address like tcp://host:8786 or tls://host:8786")
-
-
-def _client(scheduler, workers, n_members):
-    """A Dask client: on an existing scheduler (reached within 10 s) or on a LocalCluster here."""
-    from distributed import Client, LocalCluster
-
-    from ..errors import PfemkitError
-
-    if scheduler:
-        try:
-            return Client(scheduler, timeout="10s"), None
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise PfemkitError(f"cannot reach the Dask scheduler {scheduler}: {type(exc).__name__}: {exc}") from None
-    n = workers or max(1, min(n_members, os.cpu_count() or 1))
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
-    return Client(cluster), cluster
-
-
 def execute(members, out, *, scheduler=None, workers=None, rerun=False):
     """Run the members on Dask; returns the rows in the members' order (``rerun``: reuse no cached run)."""
     try:
@@ -200,7 +170,7 @@ def execute(members, out, *, scheduler=None, workers=None, rerun=False):
 
     os.makedirs(os.path.join(out, "runs"), exist_ok=True)
     dirs = [os.path.join(out, "runs", _run_key(m.source, scene_hash, load_scene)) for m in members]
-    client, cluster = _client(scheduler, workers, len(members))
+    client, cluster = client_for(scheduler, workers, len(members))
     try:
         futures = [client.submit(run_member, m.source, d, rerun, pure=False) for m, d in zip(members, dirs)]
         rows = []
