@@ -264,7 +264,6 @@ def study(
     require_matplotlib()
     check_cluster(scheduler, workers)
     members = family(scene, key, values, variants)
-    check_cluster(scheduler, workers)
     rows = execute(members, out, scheduler=scheduler, workers=workers, rerun=rerun)
     unequal = unequal_cut_depths(rows)
     if unequal:
