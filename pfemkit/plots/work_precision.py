@@ -39,11 +39,14 @@ def draw_work_precision(rows, ref, key, path):
             axis.set_minor_formatter(labels)
         ax.tick_params(which="minor", labelsize=7)
         ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=8)
+        if ax.lines:
+            ax.legend(fontsize=8)
+        else:  # e.g. sample points outside every run's mesh: say so rather than draw an empty frame
+            ax.text(0.5, 0.5, "no finite errors", ha="center", va="center", transform=ax.transAxes)
     if ref is not None:
         sigma = f"{ref['variant']} at {key} = {ref['value']:g}"
         if ref.get("force_reference") == "extrapolated":
-            title = f"force reference: {ref['variant']} extrapolated, {ref['cutting_force']:.1f} N/mm; σxx: {sigma}"
+            title = f"force reference: {ref['variant']} extrapolated, {ref['cutting_force']:.5g} N/mm; σxx: {sigma}"
         else:
             title = f"reference: {sigma}"
         fig.suptitle(title, fontsize=9)
