@@ -86,6 +86,28 @@ def test_pushed_out_points_land_on_the_circle():
     assert np.all(tool.contact_closest(out)[0].signed_distance >= -1e-15)
 
 
+def test_the_slivers_between_chords_and_arc_are_inside_only_for_the_arc():
+    """Points between an edge chord and the circle: pushed onto the circle with the arc, left alone with the chords."""
+    arc, chords = _tool(), _tool("chords")
+    centre, radius, first, last = arc.edge_arc
+    a, b = arc.vertices[first : last + 1][:-1], arc.vertices[first : last + 1][1:]
+    mid = 0.5 * (a + b) - centre
+    chord_depth = np.linalg.norm(mid, axis=1)  # the chords' distance from the centre, below the radius
+    sliver = centre + mid / chord_depth[:, None] * (0.5 * (chord_depth + radius))[:, None]
+    beyond = centre + mid / chord_depth[:, None] * 1.01 * radius
+    deep = np.array([[arc.lowest_point[0] + 0.3, arc.lowest_point[1] + 0.3]])  # in the tool's body, off the circle
+    assert not arc.contains(sliver).any() and arc.contains(deep).all()
+    assert np.linalg.norm(deep - centre, axis=1)[0] > radius
+    points = np.vstack([sliver, beyond, deep])
+    out = arc.pushed_out(points)
+    np.testing.assert_allclose(np.linalg.norm(out[: len(sliver)] - centre, axis=1), radius, rtol=1e-13)
+    np.testing.assert_array_equal(out[len(sliver) : -1], beyond)
+    assert arc.contact_closest(out[-1:])[0].signed_distance[0] > -1e-15 and not arc.contains(out[-1:]).any()
+    flat = chords.pushed_out(points)
+    np.testing.assert_array_equal(flat[:-1], points[:-1])  # outside the chords: contact does not see them
+    assert not chords.contains(flat[-1:]).any()
+
+
 def test_the_scene_key_is_validated():
     base = {
         "name": "t",

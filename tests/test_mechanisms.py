@@ -21,7 +21,7 @@ from pfemkit.strategies import CloudScale, StepMesh
 from pfemkit.strategies.alpha_shape_2 import AlphaShape2, distortion_indices
 from pfemkit.strategies.gauss_point import GaussPointInsertion
 from pfemkit.tool import RigidTool
-from pfemkit.transfer import increments_to_particles
+from pfemkit.transfer import element_to_particles, increments_to_particles
 
 SQUARE = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
 
@@ -196,6 +196,21 @@ def test_transfer_of_increments_is_exact_for_a_uniform_change_and_bounded_otherw
         np.testing.assert_allclose(got[node], expected, rtol=1e-12, atol=1e-14)  # the area-weighted mean
 
 
+def test_the_output_s_nodal_values_are_the_area_weighted_mean_of_the_elements_around():
+    """What VTK and the nodal pressure show: each particle's mean of its elements' values, by area, written out."""
+    rng = np.random.default_rng(11)
+    pts, tri = structured_mesh([(0, 0), (2, 0), (2, 1), (0, 1)], 5, 3)
+    areas = rng.uniform(0.2, 1.0, len(tri))
+    values = rng.normal(size=(len(tri), 3))
+    got = element_to_particles(tri, areas, values, len(pts) + 1)  # one particle in no element
+    assert got.shape == (len(pts) + 1, 3)
+    for node in range(len(pts)):
+        around = [e for e in range(len(tri)) if node in tri[e]]
+        expected = sum(areas[e] * values[e] for e in around) / sum(areas[e] for e in around)
+        np.testing.assert_allclose(got[node], expected, rtol=1e-13)
+    np.testing.assert_array_equal(got[-1], 0.0)
+
+
 def test_a_step_without_plastic_flow_leaves_a_nonuniform_state_exactly_as_it_was(steel):
     """Transfer by increments: a particle's alpha changes only where the material flowed."""
     from pfemkit.loop.parts import Parts
@@ -236,6 +251,15 @@ def test_eq1_with_a_particle_no_triangle_uses():
     keys = [tuple(sorted(t)) for t in triangles.tolist()]
     expected = np.array([oracle[k] for k in keys])
     np.testing.assert_array_less(np.abs(got - expected), 1e-12 * expected * np.maximum(1.0, expected**2))
+
+
+def test_eq1_where_a_particle_is_in_one_element_only():
+    """A 2 x 1 rectangle cut by a diagonal: the corners off it belong to one element, whose shortest edge is their h."""
+    points = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [0.0, 1.0]])
+    triangles = np.array([[0, 1, 2], [0, 2, 3]])
+    # every particle's h is 1 (corners 1 and 3: their one element's shortest edge; 0 and 2: the mean of 1 and 1),
+    # and both elements are right triangles of hypotenuse sqrt(5): r_e = sqrt(5) / 2
+    np.testing.assert_allclose(distortion_indices(points, triangles), [5**0.5 / 2] * 2, rtol=1e-14)
 
 
 def test_insertion_uses_each_elements_own_initial_area_and_is_strict():

@@ -83,6 +83,49 @@ def test_options_are_checked():
     )
 
 
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        ({"edge_size": 0.0}, "edge_size must be > 0, got 0.0"),
+        ({"edge_fraction": 0.0}, "edge_fraction must be > 0, got 0.0"),
+        ({"edge_fraction": 1.0 + 1e-12}, f"edge_fraction must be in (0, 1], got {1.0 + 1e-12!r}"),
+        ({"edge_size": 0.01, "grading": -1.0}, "grading must be > 0, got -1.0"),
+        ({"edge_size": 0.01, "coarsen_below": -0.5}, "coarsen_below must be >= 0, got -0.5"),
+        ({"edge_size": 0.01, "coarsen_below": 1.0}, "coarsen_below must be in [0, 1) (0: never coarsen), got 1.0"),
+        ({}, "give exactly one of edge_size (mm) and edge_fraction (of the element size)"),
+    ],
+)
+def test_each_bad_option_is_named_with_its_value(options, message):
+    import re
+
+    with pytest.raises(ValueError, match=f"^{re.escape(message)}$"):
+        SizeFieldInsertion(**options)
+
+
+def test_the_options_bounds_and_defaults():
+    assert SizeFieldInsertion(edge_fraction=1.0).edge_fraction == 1.0  # (0, 1]: one is allowed
+    assert SizeFieldInsertion(edge_size=0.01, coarsen_below=0.0).coarsen_below == 0.0  # [0, 1): zero is allowed
+    defaults = vars(SizeFieldInsertion(edge_size=0.01))
+    assert defaults == {"mu": 1.03, "min_distance": 0.4, "max_particles": None, "at_tool": False,
+                        "tool_min_distance": 0.25, "edge_size": 0.01, "edge_fraction": None, "grading": 0.5,
+                        "coarsen_below": 0.5}  # fmt: skip
+    # the paper's options reach the insertion it extends
+    given = {"mu": 1.2, "min_distance": 0.3, "max_particles": 900, "at_tool": True, "tool_min_distance": 0.1}
+    assert vars(SizeFieldInsertion(edge_size=0.01, **given)).items() >= given.items()
+
+
+def test_without_a_rounded_edge_the_distance_is_to_the_tool_s_lowest_point():
+    sharp = RigidTool.from_geometry(
+        rake_angle=10, clearance_angle=7, edge_radius=0.0, depth_of_cut=0.1, edge_x=1.06, top=0.5, height=0.6,
+        flank_length=0.3,
+    )  # fmt: skip
+    assert sharp.edge_arc is None
+    points = np.array([[0.2, 0.1], [1.06, 0.4], [0.9, 0.45], [1.5, -0.2]])
+    low = sharp.lowest_point
+    expected = [np.hypot(x - low[0], y - low[1]) for x, y in points]
+    np.testing.assert_allclose(SizeFieldInsertion(edge_size=0.01).edge_distance(points, sharp), expected, rtol=1e-14)
+
+
 def crowded():
     """The grid with particles inserted by hand: a tight cluster in the bulk, one on the boundary."""
     p = grid()
@@ -188,3 +231,87 @@ def test_a_boundary_particle_may_go_only_where_the_outline_is_straight():
     corners = [0, 20, 21 * 10, 21 * 11 - 1]
     assert not ok[corners].any()
     assert ok.sum() == len(p.x) - 4  # every other particle: interior, or on a straight side
+
+
+def coarsening_by_hand(p, triangles, n0, tool, edge_size, grading, below):
+    """Which particles the coarsening removes, written out from its definition (sets and loops, no numpy tricks)."""
+    from collections import Counter
+
+    from pfemkit.strategies.size_field import FLAT
+
+    n = len(p.x)
+    neighbours = [set() for _ in range(n)]
+    edges = Counter()
+    for a, b, c in triangles.tolist():
+        for i, j in ((a, b), (b, c), (c, a)):
+            neighbours[i].add(j)
+            neighbours[j].add(i)
+            edges[frozenset((i, j))] += 1
+    outline = [set() for _ in range(n)]  # a particle's neighbours along the boundary
+    for edge, count in edges.items():
+        if count == 1:
+            i, j = tuple(edge)
+            outline[i].add(j)
+            outline[j].add(i)
+    centre, radius = tool.edge_arc[0], tool.edge_arc[1]
+    candidates, mean = [], {}
+    for k in range(n0, n):
+        x, y = p.x[k]
+        own = (2.0 * p.reference_area[k]) ** 0.5
+        size = min(own, edge_size + grading * max(((x - centre[0]) ** 2 + (y - centre[1]) ** 2) ** 0.5 - radius, 0.0))
+        mean[k] = sum(((x - p.x[j][0]) ** 2 + (y - p.x[j][1]) ** 2) ** 0.5 for j in neighbours[k]) / len(neighbours[k])
+        if outline[k]:
+            if len(outline[k]) != 2:
+                continue
+            (ax, ay), (bx, by) = (p.x[j] for j in outline[k])
+            if 0.5 * abs((x - ax) * (by - ay) - (y - ay) * (bx - ax)) > FLAT * size**2:
+                continue  # a bend of the outline: removing it would cut a corner off the body
+        if mean[k] < below * size:
+            candidates.append(k)
+    removed, blocked = set(), set()
+    for k in sorted(candidates, key=lambda k: mean[k]):  # the most crowded first, ties by index
+        if k not in blocked:
+            removed.add(k)
+            blocked |= neighbours[k]
+    return removed, candidates, mean
+
+
+def test_coarsening_removes_what_its_definition_says_near_the_tool_and_on_the_outline():
+    """A grid with 60 particles inserted at random, a crowd by the edge and three on the outline, against the hand count."""
+    from pfemkit.strategies.base import CloudMesh
+
+    rng = np.random.default_rng(7)
+    inside = rng.uniform([0.02, 0.02], [0.98, 0.48], size=(60, 2))
+    by_the_edge = np.array([[0.97, 0.41], [0.975, 0.395], [0.962, 0.402], [0.98, 0.43]])
+    outline = np.array([[0.525, 0.0], [0.275, -7e-5], [0.725, 0.5 + 4e-4]])  # flat, nearly flat, bent
+    crowd = np.array([[0.525, 0.011], [0.275, 0.012], [0.725, 0.489], [0.52, 0.02], [0.28, 0.021], [0.73, 0.48]])
+    extra = np.vstack([inside, by_the_edge, outline, crowd])
+    base = grid()
+    n0 = len(base.x)
+    reference = np.full(len(extra), SPACING**2 / 2)
+    reference[:60][rng.uniform(size=60) < 0.3] = 0.03**2 / 2  # some inserted from elements refined before
+    p = base.appended(
+        X0=extra, x=extra, v=np.zeros_like(extra), state=np.tile(base.state[0], (len(extra), 1)),
+        pressure=np.zeros(len(extra)), reference_area=reference,
+    )  # fmt: skip
+    triangles = delaunay(p.x)
+    a, b, c = (p.x[triangles[:, i]] for i in range(3))
+    sides = np.linalg.norm(b - c, axis=1) * np.linalg.norm(c - a, axis=1) * np.linalg.norm(a - b, axis=1)
+    twice_area = np.abs((b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0])
+    # the body's mesh, not the convex hull's: without the slivers an outline particle off the side would span
+    triangles = triangles[sides < 4.0 * SPACING * twice_area]  # circumradius abc / 4A below two spacings
+    for below in (0.5, 0.7):
+        refiner = SizeFieldInsertion(edge_size=0.0125, grading=0.5, coarsen_below=below)
+        kept = refiner.coarsen(p, CloudMesh(p.x, triangles, boundary_nodes(triangles), CloudScale.of(p.x), n0, TOOL))
+        removed = set(p.ids.tolist()) - set(kept.ids.tolist())
+        expected, candidates, _ = coarsening_by_hand(p, triangles, n0, TOOL, 0.0125, 0.5, below)
+        assert removed == expected
+        assert len(removed) >= 5 and len(candidates) > len(removed)  # neighbours of a removed one wait
+        assert np.array_equal(kept.x, p.x[[k for k in range(len(p.x)) if k not in removed]])
+    # the test reaches every rule: the flat and the nearly flat outline particles may go, the bent one may not,
+    # and the field by the edge (finer than the cloud) keeps particles the cloud's size alone would remove
+    flat, nearly, bent = n0 + 60 + 4, n0 + 60 + 5, n0 + 60 + 6
+    _, candidates, mean = coarsening_by_hand(p, triangles, n0, TOOL, 0.0125, 0.5, 0.7)
+    assert flat in candidates and nearly in candidates and bent not in candidates and mean[bent] < 0.5 * SPACING
+    _, coarse_field, _ = coarsening_by_hand(p, triangles, n0, TOOL, 1.0, 0.5, 0.7)  # the field never below the cloud
+    assert set(coarse_field) - set(candidates) & set(range(n0 + 60, n0 + 64))
