@@ -9,6 +9,7 @@ import pytest
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
+@pytest.mark.slow  # a Sphinx build of every page (10 s): CI's full suite runs it, the inner loop need not
 def test_docs_build_without_warnings(tmp_path):
     pytest.importorskip("sphinx_gallery")
     pytest.importorskip("myst_parser")

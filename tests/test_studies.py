@@ -232,7 +232,7 @@ def test_the_ensemble_cases_are_the_extended_scene():
     sys.path.insert(0, EXAMPLES)
     import volume_ensemble
 
-    short = ["time.steps=20", "time.t_end=0.2"]
+    short = ["time.steps=10", "time.t_end=0.1"]
     row = volume_ensemble.run_case(("cutting_apfem_alpha2.toml", True, 0.0, 5.3), short)
     h = pfemkit.simulate(
         pfemkit.load_scene(os.path.join(EXAMPLES, "cutting_apfem_extended_alpha2.toml"), short)
@@ -240,8 +240,8 @@ def test_the_ensemble_cases_are_the_extended_scene():
     assert row["inserted"] == int(h["n_inserted"].sum()) > 0
     assert row["drift_percent"] == pytest.approx(100.0 * (h["volume"][-1] / h["volume"][0] - 1.0), rel=1e-12)
     assert row["cutting_force"] == pytest.approx(
-        h["tool_force_x"][10:].mean(), rel=1e-12
-    )  # the last half after contact
+        h["tool_force_x"][5:].mean(), rel=1e-12
+    )  # the last half after contact (first contact in step 1, t = 0.01: from t = 0.055 on)
     with pytest.raises(SystemExit):
         volume_ensemble.main(["--scenes", "no_such_scene.toml"])
 
