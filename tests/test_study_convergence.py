@@ -58,8 +58,8 @@ def linear_elastic_wall_force(cells):
     mesh = MeshTri.init_tensor(np.linspace(0.0, LENGTH, 2 * cells + 1), np.linspace(0.0, HEIGHT, cells + 1))
     basis = Basis(mesh, ElementVector(ElementTriP2()))
     stiffness = asm(linear_elasticity(*lame_parameters(E, NU)), basis)
-    left = basis.get_dofs(lambda x: np.isclose(x[0], 0.0)).all()
-    left_x = basis.get_dofs(lambda x: np.isclose(x[0], 0.0)).all("u^1")
+    clamped = basis.get_dofs(lambda x: np.isclose(x[0], 0.0))
+    left, left_x = clamped.all(), clamped.all("u^1")
     right_x = basis.get_dofs(lambda x: np.isclose(x[0], LENGTH)).all("u^1")
     u = np.zeros(stiffness.shape[0])
     u[left_x] = 1.0

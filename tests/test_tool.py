@@ -24,14 +24,12 @@ def _tool(**kw):
     return RigidTool.from_geometry(**args)
 
 
+OUTLINE_ONLY = {"rake_angle": None, "clearance_angle": None, "edge_radius": 0.0, "depth_of_cut": None}
+"""The constructor's geometry keywords for a tool given by its outline alone."""
+
+
 def _unit_square():
-    return RigidTool(
-        [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]],
-        rake_angle=None,
-        clearance_angle=None,
-        edge_radius=0.0,
-        depth_of_cut=None,
-    )
+    return RigidTool([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]], **OUTLINE_ONLY)
 
 
 @pytest.mark.parametrize("rake, clearance, radius", [(10.0, 7.0, 0.05), (-20.0, 5.0, 0.0), (30.0, 10.0, 0.1)])
@@ -125,25 +123,23 @@ def test_the_constructor_names_a_bad_option_and_keeps_the_given_ones():
     import re
 
     square = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
-    common = {"rake_angle": None, "clearance_angle": None, "edge_radius": 0.0, "depth_of_cut": None}
     with pytest.raises(ValueError, match=re.escape("edge_contact must be one of chords, arc, got 'circle'")):
-        RigidTool(square, **common, edge_contact="circle")
+        RigidTool(square, **OUTLINE_ONLY, edge_contact="circle")
     with pytest.raises(ValueError, match=re.escape("bad_elements must be one of drop, move, got 'keep'")):
-        RigidTool(square, **common, bad_elements="keep")
-    tool = RigidTool(square, **common, bad_elements="move", edge_contact="arc")
+        RigidTool(square, **OUTLINE_ONLY, bad_elements="keep")
+    tool = RigidTool(square, **OUTLINE_ONLY, bad_elements="move", edge_contact="arc")
     assert (tool.bad_elements, tool.edge_contact) == ("move", "arc")
-    assert RigidTool(square, **common).bad_elements == "drop"
+    assert RigidTool(square, **OUTLINE_ONLY).bad_elements == "drop"
 
 
 def test_a_dent_below_round_off_is_accepted_and_a_real_one_refused():
     """The convexity check's tolerance is 1e-12 of the longest edge squared (here 1e-10 on a 10 mm square)."""
-    common = {"rake_angle": None, "clearance_angle": None, "edge_radius": 0.0, "depth_of_cut": None}
 
     def dented(depth):  # the bottom edge's midpoint pushed in: the turn there is -10 depth
         return [[0.0, 0.0], [5.0, depth], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]]
 
-    RigidTool(dented(5e-12), **common)  # a turn of -5e-11: round-off
+    RigidTool(dented(5e-12), **OUTLINE_ONLY)  # a turn of -5e-11: round-off
     with pytest.raises(ValueError, match="not convex and counter-clockwise"):
-        RigidTool(dented(5e-11), **common)  # -5e-10
+        RigidTool(dented(5e-11), **OUTLINE_ONLY)  # -5e-10
     with pytest.raises(ValueError, match="not convex and counter-clockwise"):
-        RigidTool([[0.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, 0.0]], **common)  # clockwise
+        RigidTool([[0.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, 0.0]], **OUTLINE_ONLY)  # clockwise
