@@ -68,6 +68,7 @@ def test_a_move_that_would_flatten_a_neighbour_is_halved():
     assert new[2, 0] == 0.0 and fraction in (0.5, 0.25, 0.125)
 
 
+@pytest.mark.slow  # two 30-step A-PFEM cuts (15 s); the rule itself is checked on constructed elements above
 def test_a_short_cut_keeps_most_of_what_the_paper_s_rule_drops():
     """A-PFEM alpha-1, 0.3 mm: the history's account closes with area_moved, and the area lost falls.
 

@@ -225,6 +225,7 @@ def test_extended_examples_differ_from_the_paper_scenes_only_in_the_two_extensio
     assert base == extended
 
 
+@pytest.mark.slow  # two A-PFEM runs of the example script and the example (about 8 s)
 def test_the_ensemble_cases_are_the_extended_scene():
     """volume_ensemble.py's at_tool and fill_cavities overrides give the extended example's run."""
     import sys
