@@ -138,10 +138,11 @@ def crowded():
     )  # fmt: skip
 
 
-def cloud_view(p, tool=None):
+def cloud_view(p, tool=None, triangles=None):
+    """What coarsening receives: the cloud's mesh (its Delaunay triangulation unless given), the grid's 231 initial."""
     from pfemkit.strategies.base import CloudMesh
 
-    tri = delaunay(p.x)
+    tri = delaunay(p.x) if triangles is None else triangles
     return CloudMesh(p.x, tri, boundary_nodes(tri), CloudScale.of(p.x), 21 * 11, tool)
 
 
@@ -278,8 +279,6 @@ def coarsening_by_hand(p, triangles, n0, tool, edge_size, grading, below):
 
 def test_coarsening_removes_what_its_definition_says_near_the_tool_and_on_the_outline():
     """A grid with 60 particles inserted at random, a crowd by the edge and three on the outline, against the hand count."""
-    from pfemkit.strategies.base import CloudMesh
-
     rng = np.random.default_rng(7)
     inside = rng.uniform([0.02, 0.02], [0.98, 0.48], size=(60, 2))
     by_the_edge = np.array([[0.97, 0.41], [0.975, 0.395], [0.962, 0.402], [0.98, 0.43]])
@@ -302,7 +301,7 @@ def test_coarsening_removes_what_its_definition_says_near_the_tool_and_on_the_ou
     triangles = triangles[sides < 4.0 * SPACING * twice_area]  # circumradius abc / 4A below two spacings
     for below in (0.5, 0.7):
         refiner = SizeFieldInsertion(edge_size=0.0125, grading=0.5, coarsen_below=below)
-        kept = refiner.coarsen(p, CloudMesh(p.x, triangles, boundary_nodes(triangles), CloudScale.of(p.x), n0, TOOL))
+        kept = refiner.coarsen(p, cloud_view(p, TOOL, triangles))
         removed = set(p.ids.tolist()) - set(kept.ids.tolist())
         expected, candidates, _ = coarsening_by_hand(p, triangles, n0, TOOL, 0.0125, 0.5, below)
         assert removed == expected
