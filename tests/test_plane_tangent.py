@@ -2,7 +2,8 @@
 
 The complex step differentiates the same algorithm to round-off (Squire & Trapp 1998), so the two
 must agree to about 1e-10 relative on every point, elastic or plastic, for linear and saturating
-hardening and for the neo-Hookean solid.
+hardening, for the Johnson-Cook flow stress (with and without its rate term, cold and at a
+temperature per point) and the thermally softened paper steel, and for the neo-Hookean solid.
 """
 
 import numpy as np
@@ -11,6 +12,7 @@ import pytest
 from pfemkit.fem import mixed_up
 from pfemkit.fem.tangent import evaluate
 from pfemkit.materials.j2 import J2Plasticity
+from pfemkit.materials.johnson_cook import JohnsonCook, SoftenedJ2
 from pfemkit.materials.neo_hookean import NeoHookean
 from pfemkit.materials.plane_tangent import mixed_piola
 from pfemkit.materials.state import MaterialState
@@ -27,6 +29,24 @@ MATERIALS = {
         saturation_exponent=16.93,
     ),  # fmt: skip
     "neo-hookean": NeoHookean(bulk_modulus=175000.0, shear_modulus=80769.0),
+}
+# AISI 1045, Jaspers & Dautzenberg's constants (as examples/cutting_jc_steel_thermal.toml)
+AISI_1045 = JohnsonCook(bulk_modulus=175000.0, shear_modulus=80769.0, A=553.1, B=600.8, n=0.234, C=0.0134, m=1.0)
+HOT = np.random.default_rng(7).uniform(293.15, 1500.0, size=400)  # one temperature per point of _points()
+WARM = np.random.default_rng(8).uniform(293.15, 900.0, size=400)  # (hotter, nearly every point of it yields)
+MATERIALS |= {
+    "johnson-cook, quasi-static, cold": AISI_1045,
+    # dt 1e-5 s: the steps' rates are 1e2 to 1e3 /s, above the reference rate at most plastic points
+    "johnson-cook, rate, hot": AISI_1045.at_step(dt=1e-5, temperature=HOT),
+    "johnson-cook, rate, one temperature": AISI_1045.at_step(dt=1e-5, temperature=900.0),
+    "softened j2, warm": SoftenedJ2(
+        bulk_modulus=175000.0,
+        shear_modulus=80769.0,
+        A=450.0,
+        B=0.0,
+        n=1.0,
+        hardening_modulus=129.0,
+    ).at_step(dt=1e-5, temperature=WARM),  # fmt: skip
 }
 
 

@@ -21,6 +21,7 @@ import numpy as np
 
 from ..errors import InadmissibleState
 from ..materials.j2 import J2Plasticity
+from ..materials.johnson_cook import JohnsonCook
 from ..materials.neo_hookean import NeoHookean, volumetric_pressure
 from ..materials.plane_tangent import mixed_piola
 from ..materials.state import VOIGT, MaterialState
@@ -62,7 +63,7 @@ class MixedUPSystem:
         # materials with a plane-strain kernel take the fast path (materials/plane_strain.py)
         self.plane = hasattr(material, "update_plane")
         # the built-in materials' tangent in closed form (materials/plane_tangent.py); a plugin's by complex step
-        self.closed_form = CLOSED_FORM_TANGENT and isinstance(material, (J2Plasticity, NeoHookean))
+        self.closed_form = CLOSED_FORM_TANGENT and isinstance(material, (J2Plasticity, JohnsonCook, NeoHookean))
         self.columns = state.to_columns()
         self.assembler = P1Assembler(bases, pressure=True)
         self.n_u = self.assembler.n_u

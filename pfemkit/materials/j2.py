@@ -88,6 +88,23 @@ class J2Plasticity:
         dgamma = self._return_map(f_tr[plastic], mubar[plastic], state.alpha[plastic])
         return tensor_return(mu, s_tr, norm_tr, mubar, trace_third, bbar_tr, Je, state.alpha, plastic, dgamma)
 
+    def plane_return(self, norm_tr, mubar, alpha_n):
+        """``(plastic, dgamma)``: the points whose trial stress ``|s_tr| = norm_tr`` yields, and their return.
+
+        ``dgamma`` is zero at the elastic points. The branch is chosen on real
+        parts, so complex-step arguments carry the derivative through.
+        """
+        f_tr = norm_tr - SQRT23 * self.flow_stress(alpha_n)
+        plastic = f_tr.real > 1e-12 * self.yield_stress
+        dgamma = np.zeros_like(f_tr)
+        if np.any(plastic):
+            dgamma[plastic] = self._return_map(f_tr[plastic], mubar[plastic], alpha_n[plastic])
+        return plastic, dgamma
+
+    def return_slope(self, alpha_n, dgamma, plastic):
+        """``d (sqrt(2/3) sigma_y) / d dgamma`` at the end of the return, ``(2/3) sigma_y'(alpha)``, at the ``plastic`` points."""
+        return np.where(plastic, (2.0 / 3.0) * self.flow_stress_slope(alpha_n + SQRT23 * dgamma), 0.0)
+
     def update_plane(self, f2, state_columns):
         """Plane-strain :meth:`update` on component arrays (see :mod:`pfemkit.materials.plane_strain`).
 

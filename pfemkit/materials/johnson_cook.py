@@ -21,9 +21,11 @@ that bracket (bisection when it would leave it) finds it also where
 The temperature is the step's start value (the isothermal split of
 :mod:`pfemkit.thermal`): ``T`` and ``dt`` are data of the step, set by
 :meth:`JohnsonCook.at_step`, which returns a new material. Without them the
-rate term is off and ``T = T_room``. The consistent tangent is the complex
-step of this algorithm (pfemkit.fem.tangent): the real root is found first,
-then two Newton passes in complex arithmetic carry the derivative.
+rate term is off and ``T = T_room``. The consistent tangent is written out in
+closed form (:mod:`pfemkit.materials.plane_tangent`, with :meth:`return_slope`
+in the derivative of the return); its test oracle is the complex step of this
+algorithm (pfemkit.fem.tangent), for which the real root is found first and
+two Newton passes in complex arithmetic carry the derivative.
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ from functools import cached_property
 import numpy as np
 
 from .j2 import J2Plasticity, tensor_return, tensor_trial
-from .plane_strain import SQRT23, _columns, plane_trial, radial_return
+from .plane_strain import SQRT23, j2
 from .state import MaterialState
 
 MAX_HOMOLOGOUS = 0.99
@@ -159,20 +161,35 @@ class JohnsonCook:
                 dg = dg - g / dgdx.real
         return dg
 
-    def update_plane(self, f2, state_columns):
-        """Plane-strain update on component arrays (as :meth:`J2Plasticity.update_plane`)."""
-        mu = self.shear_modulus
-        bbar_tr, Je, s_tr, third, norm_tr = plane_trial(mu, f2, state_columns)
-        alpha_n = state_columns[:, 5]
+    def plane_return(self, norm_tr, mubar, alpha_n):
+        """``(plastic, dgamma)`` as :meth:`J2Plasticity.plane_return`, at the step's rate and temperature."""
         factor = self._thermal(None, np.shape(alpha_n))
         f_tr = norm_tr - SQRT23 * self._strain(alpha_n) * factor
         plastic = f_tr.real > 1e-12 * self.A
-        if not np.any(plastic):
-            return s_tr, _columns(bbar_tr, Je, alpha_n)
-        mubar = mu * third
         dgamma = np.zeros_like(f_tr)
-        dgamma[plastic] = self._return_map(norm_tr[plastic], mubar[plastic], alpha_n[plastic], factor[plastic])
-        return radial_return(mu, s_tr, norm_tr, mubar, third, bbar_tr, Je, alpha_n, plastic, dgamma)
+        if np.any(plastic):
+            dgamma[plastic] = self._return_map(norm_tr[plastic], mubar[plastic], alpha_n[plastic], factor[plastic])
+        return plastic, dgamma
+
+    def return_slope(self, alpha_n, dgamma, plastic):
+        """``d (sqrt(2/3) sigma_y) / d dgamma`` at the end of the return, at the ``plastic`` points (0 elsewhere).
+
+        With ``alpha = alpha_n + sqrt(2/3) dgamma`` and the rate ``sqrt(2/3) dgamma / dt``:
+        ``(2/3) (1 - theta^m) [sigma_alpha'(alpha) R + sigma_alpha(alpha) R'(rate) / dt]``,
+        the derivative of the return map's consistency condition (:meth:`_return_map`).
+        """
+        factor = self._thermal(None, np.shape(alpha_n))[plastic]
+        dg = dgamma[plastic]
+        alpha = alpha_n[plastic] + SQRT23 * dg
+        R, dR = self._rate(SQRT23 * dg / self.dt if self.dt else 0.0 * dg)
+        slope = self._strain_slope(alpha) * R + (self._strain(alpha) * dR / self.dt if self.dt else 0.0)
+        out = np.zeros_like(dgamma)
+        out[plastic] = (2.0 / 3.0) * slope * factor
+        return out
+
+    def update_plane(self, f2, state_columns):
+        """Plane-strain update on component arrays (as :meth:`J2Plasticity.update_plane`)."""
+        return j2(self, f2, state_columns)
 
     def update(self, f, state):
         """``(s, new_state)`` on 3x3 tensors: deviatoric Kirchhoff stress and internal variables."""

@@ -60,17 +60,19 @@ def neo_hookean(material, f2, state_columns):
 
 
 def j2(material, f2, state_columns):
-    """Deviatoric Kirchhoff stress components and new state columns of :class:`J2Plasticity`."""
+    """Deviatoric Kirchhoff stress components and new state columns of a J2 material.
+
+    ``material`` provides ``plane_return`` (:class:`J2Plasticity`,
+    :class:`~pfemkit.materials.johnson_cook.JohnsonCook`): the flow stress is
+    all that differs between them.
+    """
     mu = material.shear_modulus
     bbar_tr, Je, s_tr, third, norm_tr = plane_trial(mu, f2, state_columns)
     alpha_n = state_columns[:, 5]
-    f_tr = norm_tr - SQRT23 * material.flow_stress(alpha_n)
-    plastic = f_tr.real > 1e-12 * material.yield_stress
+    mubar = mu * third
+    plastic, dgamma = material.plane_return(norm_tr, mubar, alpha_n)
     if not np.any(plastic):
         return s_tr, _columns(bbar_tr, Je, alpha_n)
-    mubar = mu * third
-    dgamma = np.zeros_like(f_tr)
-    dgamma[plastic] = material._return_map(f_tr[plastic], mubar[plastic], alpha_n[plastic])
     return radial_return(mu, s_tr, norm_tr, mubar, third, bbar_tr, Je, alpha_n, plastic, dgamma)
 
 

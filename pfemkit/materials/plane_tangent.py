@@ -12,7 +12,10 @@ its consistency condition
     d dgamma = (d f_tr - 2 dgamma d mubar) / (2 mubar + 2/3 sigma_y'(alpha)),
 
 which is Simo's algorithmic tangent written for the components pfemkit
-stores. The result is the exact derivative of the algorithm, so it equals the
+stores. The Johnson-Cook material has the same algorithm with a flow stress
+that also depends on the step's rate ``sqrt(2/3) dgamma / dt`` and on the
+temperature; its ``2/3 sigma_y'`` is the derivative of its own consistency
+condition (``return_slope`` of each material), the rest is unchanged. The result is the exact derivative of the algorithm, so it equals the
 complex-step tangent of :mod:`pfemkit.fem.tangent` (the test oracle,
 tests/test_plane_tangent.py) at the cost of one real evaluation and a few
 dozen element-wise products, where the complex step costs four complex ones.
@@ -28,7 +31,7 @@ _E = np.eye(4)
 
 
 def j2_derivatives(material, f2, state_columns):
-    """``(s, ds, Je, dJe, columns)`` of the plane-strain update of ``material`` (J2 or neo-Hookean).
+    """``(s, ds, Je, dJe, columns)`` of the plane-strain update of ``material`` (J2, Johnson-Cook or neo-Hookean).
 
     ``s`` is the tuple of deviatoric Kirchhoff components ``(xx, yy, zz, xy)``
     and ``ds`` their derivatives, each ``(n, 4)`` over ``(a, b, c, d)``;
@@ -66,8 +69,8 @@ def j2_derivatives(material, f2, state_columns):
     if not hasattr(material, "flow_stress"):  # hyperelastic: the elastic branch everywhere
         return s_tr, ds_tr, Je, dJe, _columns(bbar, Je, alpha_n)
     norm_tr = norm(s_tr)
-    f_tr = norm_tr - SQRT23 * material.flow_stress(alpha_n)
-    plastic = f_tr > 1e-12 * material.yield_stress
+    mubar = mu * third
+    plastic, dgamma = material.plane_return(norm_tr, mubar, alpha_n)
     if not np.any(plastic):
         return s_tr, ds_tr, Je, dJe, _columns(bbar, Je, alpha_n)
     safe = np.where(plastic, norm_tr, 1.0)
@@ -77,13 +80,10 @@ def j2_derivatives(material, f2, state_columns):
         + s_tr[2][:, None] * ds_tr[2]
         + 2.0 * s_tr[3][:, None] * ds_tr[3]
     ) / safe[:, None]
-    mubar = mu * third
     dmubar = mu * dthird
-    dgamma = np.zeros_like(f_tr)
-    dgamma[plastic] = material._return_map(f_tr[plastic], mubar[plastic], alpha_n[plastic])
     alpha = alpha_n + SQRT23 * dgamma
-    slope = material.flow_stress_slope(alpha)
-    ddgamma = (dnorm - 2.0 * dgamma[:, None] * dmubar) / (2.0 * mubar + (2.0 / 3.0) * slope)[:, None]
+    slope = material.return_slope(alpha_n, dgamma, plastic)  # d(sqrt(2/3) sigma_y)/d dgamma
+    ddgamma = (dnorm - 2.0 * dgamma[:, None] * dmubar) / (2.0 * mubar + slope)[:, None]
     ddgamma[~plastic] = 0.0
     factor = np.where(plastic, 1.0 - 2.0 * mubar * dgamma / safe, 1.0)
     dfactor = np.where(
