@@ -124,3 +124,64 @@ def test_the_contact_exact_newton_takes_fewer_iterations_to_the_same_cut(monkeyp
     np.testing.assert_allclose(exact["tool_force_y"], plain["tool_force_y"], atol=1e-8 * peak)
     spent = lambda h: float((h["newton_iterations"] + h["newton_failed"]).sum())  # noqa: E731
     assert spent(exact) <= spent(plain), (spent(exact), spent(plain))
+
+
+def _kinked(start, slope_outside):
+    """``q`` with ``g(d) = d - start + q(d)`` (``W = 1``) equal to ``d`` on ``|d| <= 1`` and of slope ``slope_outside`` beyond.
+
+    From ``d = start`` outside the kink the semi-smooth step lands far on the
+    other side, and from there it comes back: undamped, the iteration cycles
+    between the two flat branches and never reaches the root ``d = 0``.
+    """
+
+    def kink(d):
+        return np.where(np.abs(d) <= 1.0, d, np.sign(d) * (1.0 + slope_outside * (np.abs(d) - 1.0)))
+
+    def q_and_slope(d):
+        slope = np.where(np.abs(d) <= 1.0, 1.0, slope_outside)
+        return kink(d) - d + start, np.diag(slope - 1.0)
+
+    return q_and_slope
+
+
+def test_a_cycling_semi_smooth_step_is_damped_to_the_root():
+    from pfemkit.fem import contact_direction
+
+    start, W, order = np.array([3.0]), np.eye(1), np.array([0])
+    q_and_slope = _kinked(start, 0.05)
+    d, seen = start.copy(), []  # the undamped iteration: 3 -> -19 -> 19 -> -19 ...
+    for _ in range(6):
+        q, dq = q_and_slope(d)
+        d = d - (d - start + q) / (1.0 + dq[0, 0])
+        seen.append(float(d[0]))
+    np.testing.assert_allclose(seen, [-19.0, 19.0, -19.0, 19.0, -19.0, 19.0])
+    settled = contact_direction._settle(start, W, order, q_and_slope)
+    assert settled is not None
+    d_root, _ = settled
+    assert abs(d_root[0]) < 1e-12
+
+
+def test_a_mismatch_below_the_positions_round_off_counts_as_settled():
+    """Near convergence the contact forces see the positions' round-off, not the correction.
+
+    As in a cut at 5.5 mm from the origin: corrections of 1e-12 mm, a flexibility of 1e-4 mm/N
+    and a force residual that flips by 4e-12 N from one evaluation to the next whatever the
+    correction does, so the mismatch ``g`` stays at 4e-16 mm: below the positions' resolution
+    (8 eps 5.5 mm = 1e-14), and above any tolerance relative to the correction.
+    """
+    from pfemkit.fem import contact_direction
+
+    start, W, order = np.array([1e-12, -2e-12]), np.eye(2) * 1e-4, np.array([0, 1])
+    calls = []
+
+    def flipping(d):
+        calls.append(1)
+        return np.array([4e-12, -3e-12]) * (-1.0) ** len(calls), np.zeros((2, 2))
+
+    # without the resolution the damped iteration chases the noise, halving g each pass
+    assert contact_direction._settle(start, W, order, flipping) is not None
+    assert len(calls) > 40
+    calls.clear()
+    settled = contact_direction._settle(start, W, order, flipping, resolution=8 * np.finfo(float).eps * 5.5)
+    assert len(calls) == 1  # settled at the start
+    np.testing.assert_allclose(settled[0], start, atol=1e-15)

@@ -38,6 +38,7 @@ log = logging.getLogger(__name__)
 
 MAX_ITERATIONS = 30
 MAX_ROUNDS = 6
+MAX_HALVINGS = 10
 EPS = np.finfo(float).eps
 
 
@@ -70,6 +71,8 @@ def condensed_direction(problem, z, rhs, solve):
     n_u, m = problem.n_u, len(dofs)
     x = problem.x_n + z[:n_u].reshape(-1, 2)
     f_x, jac_x = contact.forces(x)
+    # the positions' own round-off: a mismatch below it is not seen by the contact forces
+    resolution = 8.0 * EPS * float(np.max(np.abs(x), initial=0.0))
     index = np.full(n_u, -1)
     index[dofs] = np.arange(m)
     J_x = _dense(jac_x, index, m)
@@ -98,7 +101,7 @@ def condensed_direction(problem, z, rhs, solve):
         columns = np.hstack([columns, block.reshape(len(free), -1)])
         order = np.concatenate([order, new])
         in_columns[new] = True
-        settled = _settle(start, columns[where], order, q_and_slope)
+        settled = _settle(start, columns[where], order, q_and_slope, resolution)
         if settled is None:
             break
         d, q_s = settled
@@ -112,34 +115,51 @@ def condensed_direction(problem, z, rhs, solve):
     return dz0, dz0
 
 
-def _settle(start, W, order, q_and_slope):
+def _settle(start, W, order, q_and_slope, resolution=0.0):
     """Solve ``d_S = start_S - W_SS q_S(d)`` for the working dofs ``S = order`` by semi-smooth Newton.
 
     ``W (m, |S|)`` holds ``K^-1`` at all candidate dofs for the working
     columns. Returns ``(d, q_S)`` with ``d`` at all candidate dofs, or ``None``.
+
+    A full semi-smooth step can cycle where a particle's force changes
+    branch (contact on and off, or the face it presses on) between two
+    iterates, so a step that does not lower ``max|g|`` is halved (up to
+    ``MAX_HALVINGS`` times). ``resolution`` (mm) is the positions' round-off:
+    a mismatch below it counts as solved.
     """
     W_SS = W[order]
     d = start.copy()
     d_s = start[order].copy()
     scale = max(float(np.max(np.abs(d_s))), 1e-300)
-    for _ in range(MAX_ITERATIONS):
+
+    def mismatch(d_s):
+        d = start.copy()  # q at the working dofs depends on their own positions only
+        d[order] = d_s
         q, dq = q_and_slope(d)
         q_s = q[order]
         Wq = W_SS @ q_s
-        g = d_s - start[order] + Wq
-        # relative to the correction, above the round-off of the stiff penalty's W q
-        if float(np.max(np.abs(g))) <= 1e-10 * max(scale, float(np.max(np.abs(d_s)))) + 64 * EPS * float(
-            np.max(np.abs(Wq))
-        ):
+        return d, q_s, dq, Wq, d_s - start[order] + Wq
+
+    d, q_s, dq, Wq, g = mismatch(d_s)
+    for _ in range(MAX_ITERATIONS):
+        size = float(np.max(np.abs(g)))
+        # relative to the correction, above the round-off of the stiff penalty's W q and of the positions
+        if size <= 1e-10 * max(scale, float(np.max(np.abs(d_s)))) + 64 * EPS * float(np.max(np.abs(Wq))) + resolution:
             return start - W @ q_s, q_s
         try:
-            d_s = d_s - np.linalg.solve(np.eye(len(order)) + W_SS @ dq[np.ix_(order, order)], g)
+            step = np.linalg.solve(np.eye(len(order)) + W_SS @ dq[np.ix_(order, order)], g)
         except np.linalg.LinAlgError:
             return None
-        if not np.all(np.isfinite(d_s)):
+        if not np.all(np.isfinite(step)):
             return None
-        d = start.copy()  # q at the working dofs depends on their own positions only
-        d[order] = d_s
+        for _ in range(MAX_HALVINGS + 1):
+            candidate = d_s - step
+            trial = mismatch(candidate)
+            if float(np.max(np.abs(trial[4]))) < size:
+                break
+            step = 0.5 * step
+        d_s = candidate
+        d, q_s, dq, Wq, g = trial
     return None
 
 
