@@ -79,8 +79,8 @@ def elastic_energy(material, state_columns, reference_volume, *, corner_pressure
         volumetric = volumetric_energy(kappa, c[:, 4])
     else:
         volumetric = volumetric_energy(kappa, volume_ratio_at(kappa, corner_pressure)).mean(axis=1)
-    # on the unimodular part of bbar_e: the radial return keeps tr bbar_e and lets det bbar_e drift
-    # from 1 over a large plastic flow, so tr - 3 alone would count that drift as stored energy
+    # on the unimodular part of bbar_e: the return keeps det bbar_e = 1, but the element value is a
+    # mean of its particles', and a mean of unimodular tensors has det >= 1 (det^(1/3) is concave)
     det = (c[:, 0] * c[:, 1] - c[:, 3] ** 2) * c[:, 2]
     deviatoric = 0.5 * material.shear_modulus * ((c[:, 0] + c[:, 1] + c[:, 2]) / np.cbrt(det) - 3.0)
     return float(np.sum((volumetric + deviatoric) * np.asarray(reference_volume, dtype=float)))

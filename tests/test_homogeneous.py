@@ -19,6 +19,17 @@ E, NU, SY, K = 210e3, 0.3, 450.0, 129.0
 KAPPA, MU = E / (3 * (1 - 2 * NU)), E / (2 * (1 + NU))
 
 
+def unimodular(d):
+    """Principal values ``d_i + I`` of ``bbar_e`` with the spherical part ``I`` that makes their product 1.
+
+    The model's ``bbar_e`` is unimodular (plastic flow is isochoric). The product rises
+    from 0 to infinity as ``I`` goes from ``-min(d)`` up, so the root is bracketed there.
+    """
+    low = -min(d)
+    spherical = brentq(lambda x: (d[0] + x) * (d[1] + x) * (d[2] + x) - 1.0, low, low + 10.0, xtol=1e-16, rtol=1e-15)
+    return [di + spherical for di in d]
+
+
 def sat_flow(alpha, s_inf=None, delta=0.0):
     sy = SY + K * alpha
     if s_inf is not None:
@@ -49,7 +60,7 @@ def point_update(b, Je, alpha, f1, f2, s_inf=None, delta=0.0):
         dg = brentq(g, 0.0, norm / (2 * mubar), xtol=1e-20, rtol=1e-15, maxiter=500)
         s = [si * (1 - 2 * mubar * dg / norm) for si in s]
         alpha = alpha + math.sqrt(2 / 3) * dg
-        btr = [si / MU + tr3 for si in s]
+        btr = unimodular([si / MU for si in s])
     p = 0.5 * KAPPA * (Je1 - 1 / Je1)
     sigma = [si / Je1 + p for si in s]
     return sigma, btr, Je1, alpha

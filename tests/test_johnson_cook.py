@@ -27,6 +27,17 @@ ROOM, MELT = 293.15, 1733.15
 RHO, CP, BETA = 7.85e-9, 4.6e8, 0.9
 
 
+def unimodular(d):
+    """Principal values ``d_i + I`` of ``bbar_e`` with the spherical part ``I`` that makes their product 1.
+
+    The model's ``bbar_e`` is unimodular (plastic flow is isochoric). The product rises
+    from 0 to infinity as ``I`` goes from ``-min(d)`` up, so the root is bracketed there.
+    """
+    low = -min(d)
+    spherical = brentq(lambda x: (d[0] + x) * (d[1] + x) * (d[2] + x) - 1.0, low, low + 10.0, xtol=1e-16, rtol=1e-15)
+    return [di + spherical for di in d]
+
+
 def flow(alpha, rate, T):
     strain = JC["A"] + JC["B"] * alpha ** JC["n"]
     speed = 1.0 + JC["C"] * math.log(rate / JC["reference_rate"]) if rate > JC["reference_rate"] else 1.0
@@ -59,7 +70,7 @@ def point_update(b, Je, alpha, T, f1, f2, dt, law=flow):
         dg = brentq(g, 1e-300, norm / (2 * mubar), xtol=1e-300, rtol=1e-15, maxiter=500)
         s = [si * (1 - 2 * mubar * dg / norm) for si in s]
         dalpha = math.sqrt(2 / 3) * dg
-        btr = [si / MU + tr3 for si in s]
+        btr = unimodular([si / MU for si in s])
     p = 0.5 * KAPPA * (Je1 - 1 / Je1)
     return [si / Je1 + p for si in s], btr, Je1, alpha + dalpha, dalpha
 

@@ -50,3 +50,38 @@ def test_plane_update_matches_the_3d_update(material, complex_step):
     if isinstance(material, J2Plasticity):
         plastic = (cols[:, 5].real - state.alpha.real) > 0
         assert 0 < plastic.sum() < len(plastic)  # both branches were exercised
+
+
+@pytest.mark.parametrize(
+    "material",
+    [
+        J2Plasticity(175000.0, 80769.0, 450.0, 129.0),
+        pytest.param("johnson-cook", id="johnson-cook"),
+    ],
+    ids=["j2", "johnson-cook"],
+)
+@pytest.mark.parametrize("increment", [0.002, 0.05])
+def test_plastic_flow_keeps_bbar_e_unimodular(material, increment):
+    """Simple shear to an equivalent plastic strain of about 1.15: det(bbar_e) stays 1 to round-off.
+
+    With the spherical part of Simo's update kept at the trial's tr/3 it drifts by 1.9e-2
+    (increments of 0.002) and 0.12 (0.05); the plane kernel and the 3x3 update must agree.
+    """
+    if material == "johnson-cook":
+        from pfemkit.materials.johnson_cook import JohnsonCook
+
+        material = JohnsonCook(bulk_modulus=175000.0, shear_modulus=80769.0, A=553.1, B=600.8, n=0.234, C=0.0134)
+        material = material.at_step(dt=1e-5, temperature=600.0)
+    columns, state = MaterialState.virgin(1).to_columns(), MaterialState.virgin(1)
+    shear2, shear3 = (
+        np.array([[[1.0, increment], [0.0, 1.0]]]),
+        embed_plane_strain(np.array([[[1.0, increment], [0.0, 1.0]]])),
+    )
+    for _ in range(int(round(2.0 / increment))):
+        _, columns = material.update_plane(shear2, columns)
+        _, state = material.update(shear3, state)
+    assert columns[0, 5] > 1.0  # a large plastic flow
+    det = columns[0, 2] * (columns[0, 0] * columns[0, 1] - columns[0, 3] ** 2)
+    assert abs(det - 1.0) < 1e-13
+    assert abs(np.linalg.det(state.bbar_e[0]) - 1.0) < 1e-13
+    np.testing.assert_allclose(MaterialState.from_columns(columns).bbar_e, state.bbar_e, rtol=0, atol=1e-12)

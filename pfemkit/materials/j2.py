@@ -11,7 +11,9 @@ gradient ``f``:
 4. radial return: find ``dgamma >= 0`` with
    ``|s_tr| - 2 mubar dgamma = sqrt(2/3) sigma_y(alpha_n + sqrt(2/3) dgamma)``,
    then ``s = s_tr - 2 mubar dgamma n``, ``alpha = alpha_n + sqrt(2/3) dgamma``
-   (eq. 9), ``bbar_e = s/mu + tr(bbar_tr)/3 1`` (eq. 8 integrated).
+   (eq. 9), ``bbar_e = s/mu + I 1`` (eq. 8 integrated) with ``I`` the spherical
+   part that keeps ``det bbar_e = 1`` (:func:`~pfemkit.materials.plane_strain.isochoric_trace`;
+   Simo's ``I = tr(bbar_tr)/3`` lets it drift over a large plastic flow).
 
 Hardening: ``sigma_y(a) = sigma_Y + (sigma_inf - sigma_Y)(1 - exp(-delta a)) + K a``.
 Without ``saturation_stress`` it is the paper's linear law and the return has
@@ -30,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .neo_hookean import deviator, elastic_predictor
+from .plane_strain import isochoric_trace
 from .state import MaterialState
 
 SQRT23 = np.sqrt(2.0 / 3.0)
@@ -156,5 +159,13 @@ def tensor_return(mu, s_tr, norm_tr, mubar, trace_third, bbar_tr, Je, alpha_n, p
     alpha = alpha_n.astype(np.result_type(alpha_n, dgamma)).copy()
     alpha[plastic] = alpha_n[plastic] + SQRT23 * dgamma
     bbar = bbar_tr.copy()
-    bbar[plastic] = s[plastic] / mu + trace_third[plastic][:, None, None] * np.eye(3)
+    d = s[plastic] / mu
+    second = 0.5 * np.einsum("nij,nji->n", d, d)
+    det = (
+        d[:, 0, 0] * (d[:, 1, 1] * d[:, 2, 2] - d[:, 1, 2] * d[:, 2, 1])
+        - d[:, 0, 1] * (d[:, 1, 0] * d[:, 2, 2] - d[:, 1, 2] * d[:, 2, 0])
+        + d[:, 0, 2] * (d[:, 1, 0] * d[:, 2, 1] - d[:, 1, 1] * d[:, 2, 0])
+    )  # (np.linalg.det is not analytic for complex steps)
+    spherical = isochoric_trace(second, det, trace_third[plastic])  # det bbar_e = 1
+    bbar[plastic] = d + spherical[:, None, None] * np.eye(3)
     return s, MaterialState(bbar, Je, alpha)

@@ -91,13 +91,53 @@ def radial_return(mu, s_tr, norm_tr, mubar, third, bbar_tr, Je, alpha_n, plastic
     factor = np.where(plastic, 1.0 - 2.0 * mubar * dgamma / safe_norm, 1.0)
     s = tuple(factor * x for x in s_tr)
     alpha = alpha_n + SQRT23 * dgamma
-    bbar = (
-        np.where(plastic, s[0] / mu + third, bbar_tr[0]),
-        np.where(plastic, s[1] / mu + third, bbar_tr[1]),
-        np.where(plastic, s[2] / mu + third, bbar_tr[2]),
-        np.where(plastic, s[3] / mu, bbar_tr[3]),
+    return s, _columns(plastic_bbar(mu, s, third, bbar_tr, plastic), Je, alpha)
+
+
+def plastic_bbar(mu, s, third, bbar_tr, plastic):
+    """``bbar_e`` after the return: ``s / mu + I 1`` at the ``plastic`` points, the trial elsewhere.
+
+    ``I`` is the spherical part that keeps ``det bbar_e = 1`` (:func:`isochoric_trace`,
+    from ``third = tr(bbar_tr)/3``): the plastic flow is isochoric, and the
+    stored energy ``mu/2 (tr bbar_e - 3)`` holds for a unimodular ``bbar_e`` only.
+    """
+    d = tuple(x / mu for x in s)
+    second = 0.5 * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + 2.0 * d[3] * d[3])
+    spherical = isochoric_trace(second, d[2] * (d[0] * d[1] - d[3] * d[3]), third)
+    return (
+        np.where(plastic, d[0] + spherical, bbar_tr[0]),
+        np.where(plastic, d[1] + spherical, bbar_tr[1]),
+        np.where(plastic, d[2] + spherical, bbar_tr[2]),
+        np.where(plastic, d[3], bbar_tr[3]),
     )
-    return s, _columns(bbar, Je, alpha)
+
+
+def isochoric_trace(second, third_invariant, start):
+    """The root ``I`` of ``det(d + I 1) = I^3 - J2 I + J3 = 1`` nearest ``start``.
+
+    ``d`` is a deviator (``s / mu`` after the return) with invariants
+    ``J2 = tr(d^2)/2`` (``second``) and ``J3 = det d`` (``third_invariant``);
+    ``bbar_e = d + I 1`` is then unimodular, as the multiplicative model
+    defines it (``bbar_e = Je^(-2/3) Fe Fe^T``, seed paper eq. 4). Simo's
+    update keeps the trial's trace instead, ``I = tr(bbar_tr)/3`` (Simo &
+    Hughes, *Computational Inelasticity*, Box 9.1), and so lets ``det
+    bbar_e`` drift from 1 over a large plastic flow: by 1.9 % in
+    plane-strain simple shear to an equivalent plastic strain of 1.15 in
+    1000 steps, by 12 % in 40, up to 66 % in the chip of the README main
+    job. Keeping the deviator (the returned stress) and choosing the
+    spherical part is pfemkit's choice (docs/formulation.md). Newton from
+    ``start`` (a relative distance of order ``J2``) converges in two or
+    three iterations; it stays analytic for complex steps.
+    """
+    x = start
+    for _ in range(ISOCHORIC_ITERATIONS):
+        x = x - (x * x * x - second * x + third_invariant - 1.0) / (3.0 * x * x - second)
+    return x
+
+
+# Newton passes of isochoric_trace: the first correction is of order J2 ~ (sigma_y / mu)^2 ~ 1e-5
+# relative, so two passes reach round-off for any stress a metal holds; five leave a wide margin
+ISOCHORIC_ITERATIONS = 5
 
 
 def _columns(bbar, Je, alpha):

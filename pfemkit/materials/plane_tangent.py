@@ -24,7 +24,7 @@ A neo-Hookean solid is the elastic branch.
 
 import numpy as np
 
-from .plane_strain import SQRT23, _columns, deviatoric, norm, pushed_forward
+from .plane_strain import SQRT23, _columns, deviatoric, norm, plastic_bbar, pushed_forward
 
 # derivatives of a, b, c, d with respect to (a, b, c, d)
 _E = np.eye(4)
@@ -94,13 +94,8 @@ def j2_derivatives(material, f2, state_columns):
     )
     s = tuple(factor * x for x in s_tr)
     ds = tuple(factor[:, None] * dx + dfactor * x[:, None] for x, dx in zip(s_tr, ds_tr))
-    new_bbar = (
-        np.where(plastic, s[0] / mu + third, bbar[0]),
-        np.where(plastic, s[1] / mu + third, bbar[1]),
-        np.where(plastic, s[2] / mu + third, bbar[2]),
-        np.where(plastic, s[3] / mu, bbar[3]),
-    )
-    return s, ds, Je, dJe, _columns(new_bbar, Je, alpha)
+    # the state's spherical part does not enter the stress, so it has no derivative here
+    return s, ds, Je, dJe, _columns(plastic_bbar(mu, s, third, bbar, plastic), Je, alpha)
 
 
 def mixed_piola(material, f2, state_columns, p_centroid):
