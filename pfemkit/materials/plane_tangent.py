@@ -15,7 +15,8 @@ which is Simo's algorithmic tangent written for the components pfemkit
 stores. The Johnson-Cook material has the same algorithm with a flow stress
 that also depends on the step's rate ``sqrt(2/3) dgamma / dt`` and on the
 temperature; its ``2/3 sigma_y'`` is the derivative of its own consistency
-condition (``return_slope`` of each material), the rest is unchanged. The result is the exact derivative of the algorithm, so it equals the
+condition (``return_slope`` of each material), the rest is unchanged. The
+result is the exact derivative of the algorithm, so it equals the
 complex-step tangent of :mod:`pfemkit.fem.tangent` (the test oracle,
 tests/test_plane_tangent.py) at the cost of one real evaluation and a few
 dozen element-wise products, where the complex step costs four complex ones.
