@@ -37,9 +37,10 @@ class StepFailed(Exception):
     substep ends the run with exit code 3, keeping every completed step.
     """
 
-    def __init__(self, message: str, iterations: int = 0):
+    def __init__(self, message: str, iterations: int = 0, *, particle: int | None = None):
         super().__init__(message)
         self.iterations = iterations
+        self.particle = particle  # the cloud's particle with the largest residual, when the solve knows it
 
 
 class OutputError(PfemkitError):

@@ -39,6 +39,7 @@ COLUMNS = {
         "the part of area_dropped inside the tool (no material: the rest is material, lost unless area_moved gives it back)",
     ),
     "area_detached": ("mm^2", "area of the elements of detached pieces left out of the solve"),
+    "area_hanging_dropped": ("mm^2", "area of the elements hanging by one edge dropped where no substep converged"),
     "area_moved": (
         "mm^2",
         "area the bad-element rule gave back by moving free nodes onto the tool (bad_elements = move)",
@@ -52,6 +53,10 @@ COLUMNS = {
     "n_free_particles": ("1", "particles of the step's cloud in no element"),
     "n_dropped_elements": ("1", "bad elements removed at the tool"),
     "n_detached_elements": ("1", "elements of pieces that lost contact with the driven body"),
+    "n_hanging_dropped": (
+        "1",
+        "elements hanging by one edge dropped where no substep converged (the step's last resort)",
+    ),
     "n_moved_onto_tool": ("1", "free nodes of bad elements moved onto the tool (bad_elements = move)"),
     "n_inserted": ("1", "particles A-PFEM inserted in the step"),
     "n_relocated": ("1", "particles the refiner moved (tool-edge insertion)"),

@@ -19,7 +19,8 @@ def history_row(
     ``quality`` is the mesh's smallest angle, ``holes`` its spurious holes,
     ``area_before`` the area of the previous step's mesh at the step's start
     (the account of the area: ``volume - area_before = area_remeshed -
-    area_dropped - area_detached + area_moved + area_solve``).
+    area_dropped - area_detached - area_hanging_dropped + area_moved +
+    area_solve``).
     """
     # free: particles of the step's cloud (before refinement) that no element of its mesh uses
     n_free = len(particles) - n_inserted - len(np.unique(mesh.triangles))
@@ -40,6 +41,7 @@ def history_row(
         "n_dropped_elements": mesh.n_dropped,
         "n_detached_elements": mesh.n_detached,
         "n_moved_onto_tool": mesh.n_moved,
+        "n_hanging_dropped": mesh.n_hanging,
         "n_inserted": n_inserted,
         "n_relocated": n_relocated,
         "n_removed": n_removed,
@@ -119,13 +121,14 @@ def _area_account(mesh, volume, area_before):
     meshed = mesh.area_meshed
     if not np.isfinite(meshed):  # no remeshing (a plain updated-Lagrangian run): the previous mesh is the step's
         meshed = area_before
-    kept = meshed - mesh.area_dropped - mesh.area_detached + mesh.area_moved
+    kept = meshed - mesh.area_dropped - mesh.area_detached - mesh.area_hanging + mesh.area_moved
     return {
         "area_remeshed": meshed - area_before,
         "area_dropped": mesh.area_dropped,
         "area_dropped_in_tool": mesh.area_dropped_in_tool,
         "area_detached": mesh.area_detached,
         "area_moved": mesh.area_moved,
+        "area_hanging_dropped": mesh.area_hanging,
         "area_solve": volume - kept,
     }
 

@@ -6,7 +6,8 @@ Per step, each in its own module:
 2. remesh the detected shape (``Remesher``),
 3. drop the paper's bad elements at the tool (§2.2)          -- :mod:`.mesh_step`;
 4. solve the step with Newton and the ``ContactModel``,
-   halving it when it fails                                   -- :mod:`.solve_step`, :mod:`.substeps`;
+   halving it when it fails                                   -- :mod:`.solve_step`, :mod:`.substeps`
+   (and where no substep converges, dropping the elements that hang by one edge there -- :mod:`.rescue`);
    in a thermal run, then conduct the heat it released        -- :mod:`.heat_step`;
 5. move the particles (free ones keep their velocity),
 6. carry the Gauss-point state back to them by increments    -- :mod:`.update`;
@@ -37,8 +38,8 @@ from ..scene import Scene, load_scene
 from .mesh_step import build_mesh
 from .parts import Parts
 from .refine_step import coarsen, refine
+from .rescue import advance_or_rescue
 from .solve_step import solve_step
-from .substeps import advance
 
 log = logging.getLogger(__name__)
 
@@ -90,7 +91,7 @@ def simulate(scene, out=None, *, overwrite: bool = False, resume: bool = False, 
                 mesh = build_mesh(parts, particles)  # 1-3
                 if mesh.points is not None:  # the bad-element rule moved material onto the tool
                     particles = particles.updated(x=mesh.points)
-                outcome, cutbacks = advance(solve, particles, mesh.triangles, t0, t1, scene.solver)  # 4-6
+                outcome, cutbacks, mesh = advance_or_rescue(solve, particles, mesh, t0, t1, scene.solver)  # 4-6
             except StepFailed as exc:
                 run.stop(f"step {step} (t = {t1:.6g}) failed: {exc}")
                 break

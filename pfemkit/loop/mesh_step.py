@@ -32,6 +32,8 @@ class RemeshResult:
     points: np.ndarray | None = None  # the particles' positions when the rule moved some onto the tool
     n_moved: int = 0  # free nodes of bad elements moved onto the tool (``bad_elements = "move"``)
     area_moved: float = 0.0  # the area those moves gave back to the kept mesh
+    n_hanging: int = 0  # elements hanging by one edge dropped where no substep converged (loop/rescue.py)
+    area_hanging: float = 0.0  # their area
 
 
 def build_mesh(parts: Parts, particles: Particles) -> RemeshResult:

@@ -112,7 +112,13 @@ def solve_step(
             " ".join(f"{r:.2e}" for r in result.residuals),
         )  # fmt: skip
         if not result.converged:
-            raise StepFailed(result.reason + _where(problem, result, x_n), tally["iterations"])
+            worst = _worst(problem, result)
+            where = (
+                "" if worst is None else f"; largest residual at particle ({x_n[worst, 0]:.6g}, {x_n[worst, 1]:.6g})"
+            )
+            raise StepFailed(
+                result.reason + where, tally["iterations"], particle=None if worst is None else int(active[worst])
+            )
         return (problem, result), x_n + result.z[: system.n_u].reshape(-1, 2)
 
     if parts.contact is None:
@@ -238,14 +244,13 @@ def _extrapolated(
     return guess
 
 
-def _where(problem: StepProblem, result, x_n: np.ndarray) -> str:
-    """Where a failed solve is worst: the particle with the largest residual, if there is one."""
+def _worst(problem: StepProblem, result) -> int | None:
+    """Where a failed solve is worst: the (local) particle with the largest residual, if there is one."""
     if result.evaluation is None:
-        return ""
+        return None
     r = problem.residual(result.evaluation, result.z)
     r[problem.fixed] = 0.0
     force = np.linalg.norm(r[: problem.n_u].reshape(-1, 2), axis=1)
     if not np.any(np.isfinite(force)):
-        return ""
-    x = x_n[int(np.nanargmax(force))]
-    return f"; largest residual at particle ({x[0]:.6g}, {x[1]:.6g})"
+        return None
+    return int(np.nanargmax(force))

@@ -58,6 +58,7 @@ def advance(solve, particles, triangles, t0, t1, options):
                         f"{exc} in substep t = {t:.6g} .. {t + h:.6g} (dt {h:.3g} is the floor, "
                         f"after {cutbacks} cutbacks)",
                         failed_iterations,
+                        particle=exc.particle,
                     ) from None
                 log.warning("t=%.6g: %s; cutting the substep to dt = %.3g", t, exc, h / 2)
                 h, easy, cutbacks, classical = h / 2, 0, cutbacks + 1, False

@@ -1,0 +1,73 @@
+"""The last resort of a step that no substep could solve: drop the elements hanging at the failure.
+
+A remesh of a cracking chip can leave an element that hangs on the body by
+one edge, its third corner in no other element (an "ear"). Plastic, and
+out of balance after the transfer, it has nothing but its own soft plastic
+tangent to hold that corner, and Newton can stretch it without end: in
+``cutting_pfem_fine_alpha2.toml`` (step 59, with the unimodular update of
+docs/formulation.md) the free corner of such an element at the chip root
+moved 4.6 mm in one failed solve at every substep down to dt/64, its
+residual stuck at 2 to 6 N/mm. Such a step used to end the run.
+
+:func:`advance_or_rescue` runs the step's substeps; if they fail at the
+floor and the failure names a particle that is a corner of hanging
+elements, those elements are taken out of the step's mesh (their number
+and area are ``n_hanging_dropped`` and ``area_hanging_dropped`` in the
+history, in its account of the area) and the step is tried again, up to
+:data:`MAX_RESCUES` times. Their particles that then belong to no element
+are free and keep their velocity, as the detached ones do. A step that
+converges never gets here, so no run that completes changes.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import replace
+
+import numpy as np
+
+from ..errors import StepFailed
+from ..mesh.topology import triangle_areas
+from .substeps import advance
+
+log = logging.getLogger(__name__)
+
+MAX_RESCUES = 3
+
+
+def hanging_elements(triangles: np.ndarray, particle: int | None, n_particles: int) -> np.ndarray:
+    """Mask of the elements with ``particle`` as a corner that have a corner in no other element."""
+    hanging = np.zeros(len(triangles), dtype=bool)
+    if particle is None or len(triangles) == 0:
+        return hanging
+    count = np.bincount(triangles.ravel(), minlength=n_particles)
+    return (triangles == particle).any(axis=1) & (count[triangles] == 1).any(axis=1)
+
+
+def advance_or_rescue(solve, particles, mesh, t0, t1, options):
+    """``(outcome, cutbacks, mesh)``: :func:`~pfemkit.loop.substeps.advance` on ``mesh``, rescued if it must be.
+
+    ``mesh`` is the step's :class:`~pfemkit.loop.mesh_step.RemeshResult`; the
+    returned one is it, or it without the hanging elements that were dropped.
+    """
+    for attempt in range(MAX_RESCUES + 1):
+        try:
+            outcome, cutbacks = advance(solve, particles, mesh.triangles, t0, t1, options)
+            return outcome, cutbacks, mesh
+        except StepFailed as exc:
+            drop = hanging_elements(mesh.triangles, exc.particle, len(particles))
+            if attempt == MAX_RESCUES or not drop.any():
+                raise
+            x = particles.x[exc.particle]
+            log.warning(
+                "t=%.6g: no substep converged; dropping %d element(s) hanging by one edge at particle (%.6g, %.6g) "
+                "and trying the step again",
+                t0, int(drop.sum()), x[0], x[1],
+            )  # fmt: skip
+            mesh = replace(
+                mesh,
+                triangles=mesh.triangles[~drop],
+                n_hanging=mesh.n_hanging + int(drop.sum()),
+                area_hanging=mesh.area_hanging + float(triangle_areas(particles.x, mesh.triangles[drop]).sum()),
+            )
+    raise AssertionError("unreachable")  # pragma: no cover
