@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 STEEL = {"model": "j2", "E": 210e3, "nu": 0.3, "yield_stress": 450.0, "hardening_modulus": 129.0}
 
@@ -46,3 +47,14 @@ def central_differences(forces, x, eps):
         dx[k] = eps
         out[:, k] = (forces(x + dx.reshape(x.shape)) - forces(x - dx.reshape(x.shape))) / (2 * eps)
     return out
+
+
+def unimodular(d):
+    """Principal values ``d_i + I`` of ``bbar_e`` with the spherical part ``I`` that makes their product 1.
+
+    The model's ``bbar_e`` is unimodular (plastic flow is isochoric). The product rises
+    from 0 to infinity as ``I`` goes from ``-min(d)`` up, so the root is bracketed there.
+    """
+    low = -min(d)
+    spherical = brentq(lambda x: (d[0] + x) * (d[1] + x) * (d[2] + x) - 1.0, low, low + 10.0, xtol=1e-16, rtol=1e-15)
+    return [di + spherical for di in d]

@@ -10,24 +10,13 @@ import math
 
 import numpy as np
 import pytest
-from conftest import block_scene
+from conftest import block_scene, unimodular
 from scipy.optimize import brentq
 
 import pfemkit
 
 E, NU, SY, K = 210e3, 0.3, 450.0, 129.0
 KAPPA, MU = E / (3 * (1 - 2 * NU)), E / (2 * (1 + NU))
-
-
-def unimodular(d):
-    """Principal values ``d_i + I`` of ``bbar_e`` with the spherical part ``I`` that makes their product 1.
-
-    The model's ``bbar_e`` is unimodular (plastic flow is isochoric). The product rises
-    from 0 to infinity as ``I`` goes from ``-min(d)`` up, so the root is bracketed there.
-    """
-    low = -min(d)
-    spherical = brentq(lambda x: (d[0] + x) * (d[1] + x) * (d[2] + x) - 1.0, low, low + 10.0, xtol=1e-16, rtol=1e-15)
-    return [di + spherical for di in d]
 
 
 def sat_flow(alpha, s_inf=None, delta=0.0):
