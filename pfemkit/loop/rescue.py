@@ -50,14 +50,16 @@ def advance_or_rescue(solve, particles, mesh, t0, t1, options):
     ``mesh`` is the step's :class:`~pfemkit.loop.mesh_step.RemeshResult`; the
     returned one is it, or it without the hanging elements that were dropped.
     """
-    for attempt in range(MAX_RESCUES + 1):
+    rescues = 0
+    while True:
         try:
             outcome, cutbacks = advance(solve, particles, mesh.triangles, t0, t1, options)
             return outcome, cutbacks, mesh
         except StepFailed as exc:
             drop = hanging_elements(mesh.triangles, exc.particle, len(particles))
-            if attempt == MAX_RESCUES or not drop.any():
+            if rescues == MAX_RESCUES or not drop.any():
                 raise
+            rescues += 1
             x = particles.x[exc.particle]
             log.warning(
                 "t=%.6g: no substep converged; dropping %d element(s) hanging by one edge at particle (%.6g, %.6g) "
@@ -70,4 +72,3 @@ def advance_or_rescue(solve, particles, mesh, t0, t1, options):
                 n_hanging=mesh.n_hanging + int(drop.sum()),
                 area_hanging=mesh.area_hanging + float(triangle_areas(particles.x, mesh.triangles[drop]).sum()),
             )
-    raise AssertionError("unreachable")  # pragma: no cover
