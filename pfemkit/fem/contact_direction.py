@@ -128,7 +128,6 @@ def _settle(start, W, order, q_and_slope, resolution=0.0):
     a mismatch below it counts as solved.
     """
     W_SS = W[order]
-    d = start.copy()
     d_s = start[order].copy()
     scale = max(float(np.max(np.abs(d_s))), 1e-300)
 
@@ -154,8 +153,8 @@ def _settle(start, W, order, q_and_slope, resolution=0.0):
             return None
         for _ in range(MAX_HALVINGS + 1):
             candidate = d_s - step
-            trial = mismatch(candidate)
-            if float(np.max(np.abs(trial[4]))) < size:
+            trial = mismatch(candidate)  # (d, q_s, dq, Wq, g)
+            if float(np.max(np.abs(trial[-1]))) < size:
                 break
             step = 0.5 * step
         d_s = candidate
