@@ -101,15 +101,15 @@ def plastic_bbar(mu, s, third, bbar_tr, plastic):
     from ``third = tr(bbar_tr)/3``): the plastic flow is isochoric, and the
     stored energy ``mu/2 (tr bbar_e - 3)`` holds for a unimodular ``bbar_e`` only.
     """
-    d = tuple(x / mu for x in s)
+    # only the plastic points: the cubic is the update's one per-point loop, elastic points keep the trial
+    d = tuple(x[plastic] / mu for x in s)
     second = 0.5 * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + 2.0 * d[3] * d[3])
-    spherical = isochoric_trace(second, d[2] * (d[0] * d[1] - d[3] * d[3]), third)
-    return (
-        np.where(plastic, d[0] + spherical, bbar_tr[0]),
-        np.where(plastic, d[1] + spherical, bbar_tr[1]),
-        np.where(plastic, d[2] + spherical, bbar_tr[2]),
-        np.where(plastic, d[3], bbar_tr[3]),
-    )
+    spherical = isochoric_trace(second, d[2] * (d[0] * d[1] - d[3] * d[3]), third[plastic])
+    bbar = tuple(x.copy() for x in bbar_tr)
+    for k in range(3):
+        bbar[k][plastic] = d[k] + spherical
+    bbar[3][plastic] = d[3]
+    return bbar
 
 
 def isochoric_trace(second, third_invariant, start):
