@@ -1,4 +1,4 @@
-"""Command line: ``pfemkit run | plot | validate | plugins | compare | study | bench``.
+"""Command line: ``pfemkit run | plot | validate | plugins | compare | study | bench | oxley``.
 
 Exit codes: 0 success, 2 invalid input (scene, options, output directory),
 3 the solver stopped (results up to the last converged step are kept), 4 the output
@@ -70,6 +70,13 @@ def _parser():
     ben.add_argument(
         "--examples", default=None, help="folder of the example scenes (default: ./examples or the checkout's)"
     )
+
+    oxl = sub.add_parser("oxley", help="Oxley's analytical machining theory for a cutting scene's conditions")
+    oxl.add_argument("scene", help="scene file (TOML)")
+    oxl.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scene key")
+    oxl.add_argument("--eta", type=float, default=0.9, help="primary-zone temperature factor (default %(default)s)")
+    oxl.add_argument("--psi", type=float, default=0.9, help="interface temperature factor (default %(default)s)")
+    oxl.add_argument("--json", default=None, help="also write the answer to this JSON file")
 
     plug = sub.add_parser("plugins", help="list the registered strategies, materials and formulations")
     plug.add_argument("--check", action="store_true", help="also load each one and report failures")

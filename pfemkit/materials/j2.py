@@ -69,6 +69,10 @@ class J2Plasticity:
             sy = sy + (self.saturation_stress - self.yield_stress) * (1.0 - np.exp(-self.saturation_exponent * alpha))
         return sy
 
+    def hardening_index(self, alpha):
+        """``alpha d sigma_y / d alpha / sigma_y`` (Lalwani's ``n_eq``, read by Oxley's theory)."""
+        return alpha * self.flow_stress_slope(alpha) / self.flow_stress(alpha)
+
     def flow_stress_slope(self, alpha):
         """``d sigma_y / d alpha``."""
         slope = self.hardening_modulus + 0.0 * alpha

@@ -96,6 +96,10 @@ class JohnsonCook:
         """``sigma_y(alpha, rate, T)``; ``temperature`` defaults to the step's (or the room's)."""
         return self._strain(alpha) * self._rate(rate)[0] * self._thermal(temperature, np.shape(alpha))
 
+    def hardening_index(self, alpha):
+        """``alpha d sigma / d alpha / sigma`` of the strain factor alone (Lalwani's ``n_eq``, read by Oxley's theory)."""
+        return alpha * self._strain_slope(alpha) / self._strain(alpha)
+
     def _strain(self, alpha):
         return self.A + self.B * alpha**self.n
 
