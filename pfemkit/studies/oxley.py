@@ -106,8 +106,10 @@ class OxleySolution:
     contact_length: float
     strain_rate_constant: float
     delta: float
-    shear_zone_temperature: float
-    interface_temperature: float
+    shear_zone_temperature: float  # T_AB, the middle of the primary zone
+    chip_temperature: float  # T_c, the chip's mean past the secondary zone
+    interface_temperature: float  # T_int, the mean along the rake face
+    chip_strain: float  # the equivalent strain the primary zone leaves in the chip, 2 gamma_AB / sqrt3
     friction_ratio: float  # F / N on the rake face
     imbalance: tuple  # (F/h - k_chip, N/h - sigma_N') over k_AB at the solution
 
@@ -158,7 +160,7 @@ class _State:
         v_s = v * math.cos(g) / math.cos(phi - g)
         v_c = v * math.sin(phi) / math.cos(phi - g)
         self.t2 = t1 * math.cos(phi - g) / math.sin(phi)
-        gamma_ab = math.cos(g) / (2.0 * math.sin(phi) * math.cos(phi - g))
+        self.gamma_ab = gamma_ab = math.cos(g) / (2.0 * math.sin(phi) * math.cos(phi - g))
         eps_ab, rate_ab = gamma_ab / SQRT3, c0 * v_s / l_ab / SQRT3
 
         def primary(temperature):
@@ -288,7 +290,9 @@ def solve(cut: Cut, work: Workpiece, *, eta: float = 0.9, psi: float = 0.9, samp
         strain_rate_constant=s.c0,
         delta=s.delta,
         shear_zone_temperature=s.t_ab,
+        chip_temperature=s.t_chip,
         interface_temperature=s.t_int,
+        chip_strain=2.0 * s.gamma_ab / SQRT3,
         friction_ratio=s.friction_ratio,
     )
     gaps = (_gap(s, "shear"), _gap(s, "normal"))
