@@ -44,8 +44,8 @@ docs/thermal.md says what that means when it is read against a PFEM cut.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
@@ -247,7 +247,9 @@ def balanced_state(cut: Cut, work: Workpiece, delta: float, *, eta=0.9, psi=0.9,
     """
 
     def sheared(c0):
-        phi = _root(lambda p: _gap(_State(cut, work, eta, psi, p, c0, delta), "shear"), *PHI_RANGE, samples, "shear angle")
+        phi = _root(
+            lambda p: _gap(_State(cut, work, eta, psi, p, c0, delta), "shear"), *PHI_RANGE, samples, "shear angle"
+        )
         if phi is None:
             raise ValueError(
                 f"at C = {c0:.3g}, delta = {delta:.3g} no shear angle in 5-45 deg lets the rake-face interface shear "
@@ -335,7 +337,9 @@ def for_scene(scene) -> tuple[Cut, Workpiece, bool]:
     heat = scene.thermal.material if scene.thermal is not None else ThermalMaterial(**NOMINAL_STEEL_HEAT)
     tw = scene.thermal.initial_temperature if scene.thermal is not None else 293.15
     try:
-        cut = Cut(speed=max(speeds), depth=scene.tool.depth_of_cut, rake_angle=scene.tool.rake_angle, workpiece_temperature=tw)
+        cut = Cut(
+            speed=max(speeds), depth=scene.tool.depth_of_cut, rake_angle=scene.tool.rake_angle, workpiece_temperature=tw
+        )
     except ValueError as exc:
         raise SceneError("tool.rake_angle" if "rake" in str(exc) else "thermal.initial_temperature", str(exc)) from None
     return cut, workpiece(material, heat), thermal
