@@ -43,9 +43,13 @@ def boundary_edges(triangles: np.ndarray) -> np.ndarray:
     element has the interior on its left and outward normal ``(dy, -dx)``.
     """
     e = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]])
-    key = np.sort(e, axis=1)
-    _, inverse, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
-    return e[counts[inverse.ravel()] == 1]
+    if len(e) == 0:
+        return e.reshape(0, 2)
+    # one integer per undirected edge: a 1-D unique, several times faster than np.unique(axis=0)'s rows
+    n = np.int64(e.max()) + 1
+    key = np.minimum(e[:, 0], e[:, 1]).astype(np.int64) * n + np.maximum(e[:, 0], e[:, 1])
+    _, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
+    return e[counts[inverse] == 1]
 
 
 def boundary_nodes(triangles: np.ndarray) -> np.ndarray:
