@@ -364,12 +364,12 @@ def test_coarsen_beyond_removes_what_was_inserted_beyond_the_field_s_reach():
     assert sorted(set(p.ids) - set(only_beyond.coarsen(p, view).ids)) == [n0]
 
 
-def test_the_loop_refuses_a_removal_that_would_open_the_body():
-    """The loop's guard on a refiner's removals: one that takes a bump off the outline goes back, the others go."""
+def test_the_loop_gives_back_the_area_of_a_removal_from_the_outline():
+    """The loop's guard on a refiner's removals: a bump taken off the outline has its area given back by its neighbours."""
     import pfemkit
     from pfemkit.loop.mesh_step import build_mesh
     from pfemkit.loop.parts import Parts
-    from pfemkit.loop.refine_step import OPEN_TOLERANCE, coarsen
+    from pfemkit.loop.refine_step import OPEN_TOLERANCE, _meshed_area, coarsen
 
     scene = pfemkit.load_scene("examples/cutting_adaptive_alpha1.toml", ["time.steps=2", "time.t_end=0.02"])
     parts = Parts.of(scene)
@@ -394,6 +394,43 @@ def test_the_loop_refuses_a_removal_that_would_open_the_body():
             return particles.without(particles.ids >= n0)
 
     kept, n = coarsen(Parts(**{**parts.__dict__, "refine": RemovesTheInserted(edge_size=0.01)}), p, triangles)
-    assert n == 2 and kept.ids[n0:].tolist() == [n0]  # the bump stays: without it the body loses 0.15 h^2
-    bump = 0.5 * h * 0.3 * h
-    assert bump > OPEN_TOLERANCE * 2.0 * p0.reference_area[a] * 10
+    assert n == 3 and len(kept) == n0
+    # without the bump the body would lose 0.15 h^2; its outline neighbours a and b rise to give it back
+    allowed = OPEN_TOLERANCE * 2.0 * p0.reference_area[a]
+    assert 0.5 * h * 0.3 * h > 10 * allowed
+    assert abs(_meshed_area(parts, kept.x) - _meshed_area(parts, p.x)) <= allowed
+    moved = np.flatnonzero(np.any(kept.x != p.x[:n0], axis=1))
+    assert sorted(moved.tolist()) == sorted([a, b])
+    lift = kept.x[[a, b], 1] - p.x[[a, b], 1]
+    assert np.allclose(kept.x[[a, b], 0], p.x[[a, b], 0]) and np.allclose(lift, lift[0])
+    assert 0.03 * h < lift[0] < 0.15 * h  # about the bump's area over the chord, shared with the edges beside it
+
+
+def test_coarsen_beyond_also_proposes_a_bump_of_the_outline_beyond_the_reach():
+    """A particle inserted 0.2 spacings above the top between two top particles, 0.7 mm from the edge.
+
+    The outline bends there by 0.005 of the size squared, five times ``FLAT``: the plain coarsening
+    keeps it, ``coarsen_beyond`` proposes it, for the loop removes it with its area given back.
+    """
+    from pfemkit.strategies.size_field import FLAT
+
+    base = grid()
+    bump = np.array([[0.3 + SPACING / 2, 0.5 + 0.2 * SPACING]])
+    p = base.appended(
+        X0=bump, x=bump, v=np.zeros_like(bump), state=base.state[:1], pressure=np.zeros(1),
+        reference_area=np.full(1, SPACING**2 / 2),
+    )  # fmt: skip
+    triangles = delaunay(p.x)
+    a, b, c = (p.x[triangles[:, i]] for i in range(3))
+    sides = np.linalg.norm(b - c, axis=1) * np.linalg.norm(c - a, axis=1) * np.linalg.norm(a - b, axis=1)
+    twice_area = np.abs((b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0])
+    triangles = triangles[sides < 4.0 * SPACING * twice_area]  # the body's mesh: no hull slivers off the bump
+    view = cloud_view(p, TOOL, triangles)
+    k = len(base.x)
+    neighbours = set(triangles[np.any(triangles == k, axis=1)].ravel().tolist()) - {k}
+    assert len(neighbours) == 4 and np.mean([np.hypot(*(p.x[j] - p.x[k])) for j in neighbours]) < 0.95 * SPACING
+    assert 0.5 * SPACING * 0.2 * SPACING > 4 * FLAT * SPACING**2
+    plain = SizeFieldInsertion(edge_size=0.0125, grading=0.5, coarsen_below=0.95)
+    assert plain.coarsen(p, view) is p  # crowded at 0.95, but the outline is bent there
+    beyond = SizeFieldInsertion(edge_size=0.0125, grading=0.5, coarsen_beyond=True)
+    assert sorted(set(p.ids) - set(beyond.coarsen(p, view).ids)) == [len(base.x)]

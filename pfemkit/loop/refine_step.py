@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import PfemkitError
-from ..mesh.topology import boundary_nodes, triangle_areas
+from ..mesh.topology import boundary_edges, boundary_nodes, triangle_areas
 from ..particles import Particles
 from ..strategies.base import CloudMesh, StepMesh
 from .mesh_step import RemeshResult, detected_mesh
@@ -18,8 +18,8 @@ from .solve_step import StepOutcome
 
 log = logging.getLogger(__name__)
 
-# a removal on or next to the body's outline may take off at most this share of the particle's size squared
-# of the meshed area (the size-field refiner's own bound for a removal on a straight outline)
+# a removal on or next to the body's outline may change the meshed area by at most this share of the
+# particle's size squared (the size-field refiner's own bound for a removal on a straight outline)
 OPEN_TOLERANCE = 1e-3
 
 
@@ -112,16 +112,21 @@ def coarsen(parts: Parts, particles: Particles, triangles: np.ndarray) -> tuple[
 
 
 def _kept_closed(parts: Parts, particles: Particles, kept: Particles, triangles: np.ndarray) -> Particles:
-    """``kept`` with back the removals on or next to the outline that would open the body.
+    """``kept`` with back the removals on or next to the outline that would change the body's area.
 
     A particle taken out next to the boundary can leave the boundary
     detection a gap it no longer bridges (an alpha shape drops the elements
-    across it), and the body loses that area. Each such removal is tried
-    against the scene's own detection and remesh, all of them at once and,
-    if that loses area, one by one: one is kept only if the meshed area falls
-    by at most :data:`OPEN_TOLERANCE` of the particle's size squared
-    (``2 x reference_area``). Removals inside the body, away from its outline,
-    are taken as they are: the remesh covers their place.
+    across it); one taken off the outline takes away the triangle it made
+    with its outline neighbours, or fills it where the outline has a dent.
+    Each such removal is tried against the scene's own detection and remesh,
+    all of them at once and, if that changes the area, one by one. One is
+    taken as it is if the meshed area changes by at most
+    :data:`OPEN_TOLERANCE` of the particle's size squared
+    (``2 x reference_area``). Otherwise a particle on the outline goes with
+    its area given back by its two outline neighbours
+    (:func:`_area_given_back`), and any other is refused. Removals inside
+    the body, away from its outline, are taken as they are: the remesh
+    covers their place.
     """
     if parts.boundary is None or len(kept) == len(particles) or len(triangles) == 0:
         return kept
@@ -141,19 +146,76 @@ def _kept_closed(parts: Parts, particles: Particles, kept: Particles, triangles:
     base = _meshed_area(parts, particles.x[keep])
     trial = keep.copy()
     trial[risky] = False
-    if _meshed_area(parts, particles.x[trial]) >= base - allowed[risky].sum():
+    if abs(_meshed_area(parts, particles.x[trial]) - base) <= allowed[risky].sum():
         return kept
-    refused = 0
+    outline = boundary_edges(triangles)  # oriented: the material on the left
+    following, preceding = dict(outline.tolist()), {b: a for a, b in outline.tolist()}
+    x = particles.x
+    refused = given_back = 0
     for r in risky:
         trial = keep.copy()
         trial[r] = False
-        area = _meshed_area(parts, particles.x[trial])
-        if area >= base - allowed[r]:
+        area = _meshed_area(parts, x[trial])
+        if abs(area - base) <= allowed[r]:
             keep, base = trial, area
-        else:
+            continue
+        moved = _area_given_back(parts, x, trial, (preceding.get(r), following.get(r)), base, area, allowed[r])
+        if moved is None:
             refused += 1
-    log.debug("coarsening: %d of %d removals at the outline refused (they would open the body)", refused, len(risky))
-    return particles.without(~keep)
+        else:
+            (x, base), keep = moved, trial
+            given_back += 1
+    log.debug(
+        "coarsening at the outline: %d of %d removals refused (they would open the body), %d with their area given back",
+        refused, len(risky), given_back,
+    )  # fmt: skip
+    kept = particles if x is particles.x else particles.updated(x=x)
+    return kept.without(~keep)
+
+
+def _area_given_back(parts, x, keep, neighbours, base, area, allowed):
+    """``(x, area)`` with the removed outline particle's two outline neighbours moved to restore ``base``.
+
+    A removal on the outline takes the triangle it made with its neighbours
+    ``a`` and ``b`` off the body (or, in a dent, adds it). Moving ``a`` and
+    ``b`` along the outward normal of the chord ``a b`` by ``delta`` (inward
+    where ``delta < 0``) gives it back; ``delta`` is estimated from the
+    chord, then corrected once by the secant on the measured area.
+    ``None`` when the particle is not on the outline between two kept
+    particles whose motion is free (not a Dirichlet boundary's), when the
+    move would be more than half the particles' size or reach into the tool,
+    or when the area is not restored to ``allowed``.
+    """
+    a, b = neighbours
+    if a is None or b is None or not (keep[a] and keep[b]) or a == b or np.isin([a, b], parts.anchors).any():
+        return None  # not between two kept outline particles, or next to one whose motion is prescribed
+    chord = x[b] - x[a]
+    length = float(np.hypot(*chord))
+    if length == 0.0:
+        return None
+    normal = np.array([chord[1], -chord[0]]) / length
+    lost = base - area  # negative where the removal fills a dent of the outline
+    reach = 0.5 * parts.scale.h_mean
+
+    def moved(delta):
+        y = x.copy()
+        y[[a, b]] += delta * normal
+        return y, _meshed_area(parts, y[keep])
+
+    delta = lost / (2.0 * length)
+    for _ in range(2):
+        if not 0.0 < abs(delta) <= reach:
+            return None
+        y, got = moved(delta)
+        if parts.tool is not None and np.any(parts.tool.contains(y[[a, b]])):
+            return None
+        if abs(got - base) <= allowed:
+            return y, got
+        gained = got - area
+        if gained * lost <= 0.0:
+            return None
+        delta *= lost / gained
+    return None
 
 
 def _meshed_area(parts: Parts, x: np.ndarray) -> float:

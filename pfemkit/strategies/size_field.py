@@ -132,11 +132,15 @@ class SizeFieldInsertion(GaussPointInsertion):
         own = np.sqrt(2.0 * particles.reference_area)
         size = self.size_at(mesh.points, own, mesh.tool)
         crowded = spacing < self.coarsen_below * size
+        removable = self._removable_on_boundary(mesh, size)
         if self.coarsen_beyond and mesh.tool is not None:
-            crowded |= self.edge_distance(mesh.points, mesh.tool) > self.reach(own) + own
+            beyond = self.edge_distance(mesh.points, mesh.tool) > self.reach(own) + own
+            crowded |= beyond
+            # on a rough outline too: the loop gives the area of such a removal back (pfemkit.loop.refine_step)
+            removable |= beyond
         candidate = np.zeros(n, dtype=bool)
         candidate[n0:] = (degree[n0:] > 0) & crowded[n0:]
-        candidate &= self._removable_on_boundary(mesh, size)
+        candidate &= removable
         if not candidate.any():
             return particles
         from scipy.sparse import csr_matrix
