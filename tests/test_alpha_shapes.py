@@ -106,3 +106,23 @@ def test_alpha2_drops_no_interior_element_of_a_convex_uniform_cloud():
     e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
     area = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]).sum()
     assert abs(area - 24.0 * 14.0) < 0.01 * 24.0 * 14.0  # the nominal rectangle, up to the jitter
+
+
+def test_boundary_edges_are_the_edges_of_one_element_in_their_order_and_orientation():
+    """Against a count of each undirected edge, on a mesh with holes and particle indices that skip."""
+    from collections import Counter
+
+    import triangle
+
+    from pfemkit.mesh.topology import boundary_edges
+
+    rng = np.random.default_rng(3)
+    points = rng.random((400, 2))
+    tri = triangle.triangulate({"vertices": points})["triangles"]
+    tri = tri[rng.random(len(tri)) > 0.15]  # holes, and particles that belong to no element
+    tri = np.where(tri % 7 == 0, tri + 10_000, tri)  # indices far apart, as after insertions
+    count = Counter(frozenset(e) for t in tri.tolist() for e in ((t[0], t[1]), (t[1], t[2]), (t[2], t[0])))
+    every = [e for k in ((0, 1), (1, 2), (2, 0)) for e in tri[:, list(k)].tolist()]
+    expected = [e for e in every if count[frozenset(e)] == 1]
+    assert boundary_edges(tri).tolist() == expected
+    assert boundary_edges(np.zeros((0, 3), dtype=np.int64)).shape == (0, 2)
