@@ -118,3 +118,11 @@ def test_a_material_whose_chip_cannot_shear_at_the_interface_is_a_one_line_error
     assert main(["oxley", os.path.join(EXAMPLES, "cutting_pfem_alpha1.toml")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "no shear angle" in err
+
+
+def test_the_temperature_factors_are_checked(capsys):
+    assert main(["oxley", os.path.join(EXAMPLES, "cutting_jc_steel_thermal.toml"), "--psi", "1.5"]) == 2
+    assert "--psi must be in (0, 1], got 1.5" in capsys.readouterr().err
+    work = oxley.workpiece(JohnsonCook(bulk_modulus=1e5, shear_modulus=5e4, A=500.0, B=0.0, n=1.0), STEEL_HEAT)
+    with pytest.raises(ValueError, match="eta must be in"):
+        oxley.solve(oxley.Cut(speed=1e3, depth=0.1, rake_angle=0.0), work, eta=0.0)

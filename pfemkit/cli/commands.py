@@ -272,6 +272,9 @@ def _oxley(args):
     from ..scene import load_scene
     from ..studies import oxley
 
+    for flag, value in (("--eta", args.eta), ("--psi", args.psi)):
+        if not 0.0 < value <= 1.0:
+            raise PfemkitError(f"{flag} must be in (0, 1], got {value:g}")
     scene = load_scene(args.scene, args.set)
     cut, work, thermal = oxley.for_scene(scene)
     try:

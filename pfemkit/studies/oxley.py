@@ -274,8 +274,12 @@ def solve(cut: Cut, work: Workpiece, *, eta: float = 0.9, psi: float = 0.9, samp
     """Oxley's solution of ``cut`` for ``work``: ``phi`` and ``C`` by their conditions, ``delta`` at the least F_c.
 
     ``eta`` and ``psi`` are Oxley's temperature factors of the primary zone and
-    the interface (0.9 and 0.9, as Lalwani et al. use for AISI 1045).
+    the interface (0.9 and 0.9, as Lalwani et al. use for AISI 1045), each in
+    ``(0, 1]``.
     """
+    for name, value in (("eta", eta), ("psi", psi)):
+        if not 0.0 < value <= 1.0:
+            raise ValueError(f"{name} must be in (0, 1], got {value!r}")
 
     def balanced(delta):
         return balanced_state(cut, work, delta, eta=eta, psi=psi, samples=samples)
