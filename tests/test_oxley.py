@@ -4,10 +4,9 @@
   and the interface condition ``F / h = k`` reads ``sin 2 lambda = sin 2 theta``,
   so ``2 theta = pi/2 + phi - g`` with ``tan theta = 1 + pi/2 - 2 phi``: a
   scalar equation in ``phi`` solved here on its own, and the forces follow.
-* Johnson-Cook AISI 1045 at the conditions of the CIRP machining-model
-  assessment (Ivester et al., Mach. Sci. Technol. 4, 2000: 200 m/min, 0.15 mm,
-  rake -7 deg) with Oxley's temperature-dependent conductivity and specific
-  heat: the reference is the public implementation of Pantale, Dawoua
+* Johnson-Cook AISI 1045 cut at 200 m/min, 0.15 mm, rake -7 deg, with
+  Oxley's temperature-dependent conductivity and specific heat (the example
+  of the reference): the reference is the public implementation of Pantale, Dawoua
   Kaoutoing & Houe Ngouna (Appl. Mech. 3, 2022, 889-904; a dual
   Levenberg-Marquardt search with LMFIT, not the bracketing used here), run on
   this machine with the same inputs.
