@@ -36,6 +36,13 @@ def orient_ccw(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     return t
 
 
+def edge_keys(edges: np.ndarray) -> np.ndarray:
+    """One int64 per undirected edge of ``edges (k, 2)``: equal for ``a b`` and ``b a``, ordered as the sorted rows."""
+    edges = np.asarray(edges)
+    n = np.int64(edges.max()) + 1 if edges.size else np.int64(1)
+    return np.minimum(edges[:, 0], edges[:, 1]).astype(np.int64) * n + np.maximum(edges[:, 0], edges[:, 1])
+
+
 def boundary_edges(triangles: np.ndarray) -> np.ndarray:
     """Boundary edges ``(m, 2)`` oriented with the material on their left.
 
@@ -46,9 +53,7 @@ def boundary_edges(triangles: np.ndarray) -> np.ndarray:
     if len(e) == 0:
         return e.reshape(0, 2)
     # one integer per undirected edge: a 1-D unique, several times faster than np.unique(axis=0)'s rows
-    n = np.int64(e.max()) + 1
-    key = np.minimum(e[:, 0], e[:, 1]).astype(np.int64) * n + np.maximum(e[:, 0], e[:, 1])
-    _, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
+    _, inverse, counts = np.unique(edge_keys(e), return_inverse=True, return_counts=True)
     return e[counts[inverse] == 1]
 
 

@@ -15,7 +15,7 @@ enclosed) stays open.
 
 import numpy as np
 
-from ..mesh.topology import triangle_areas
+from ..mesh.topology import edge_keys, triangle_areas
 
 
 def enclosed_cavities(points, triangles, keep, *, max_area):
@@ -33,8 +33,7 @@ def enclosed_cavities(points, triangles, keep, *, max_area):
 
     edges = np.sort(triangles[:, [[0, 1], [1, 2], [2, 0]]], axis=2).reshape(-1, 2)
     owner = np.repeat(np.arange(m), 3)
-    _, edge_id, uses = np.unique(edges, axis=0, return_inverse=True, return_counts=True)
-    edge_id = edge_id.ravel()
+    _, edge_id, uses = np.unique(edge_keys(edges), return_inverse=True, return_counts=True)
     by_edge = owner[np.argsort(edge_id, kind="stable")]
     start = np.concatenate([[0], np.cumsum(uses)[:-1]])
     first, last = by_edge[start], by_edge[start + uses - 1]  # the two triangles of an edge (one on the hull)

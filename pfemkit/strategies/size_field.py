@@ -56,6 +56,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..mesh.topology import edge_keys
 from ..options import boolean, finite_number
 from .gauss_point import GaussPointInsertion
 
@@ -125,7 +126,8 @@ class SizeFieldInsertion(GaussPointInsertion):
         n, n0 = len(particles), mesh.n_initial
         if (self.coarsen_below == 0.0 and not self.coarsen_beyond) or n <= n0 or len(mesh.triangles) == 0:
             return particles
-        edges = np.unique(np.sort(mesh.triangles[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0)
+        every = np.sort(mesh.triangles[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+        edges = every[np.unique(edge_keys(every), return_index=True)[1]]  # the sorted unique rows
         length = np.linalg.norm(mesh.points[edges[:, 0]] - mesh.points[edges[:, 1]], axis=1)
         degree = np.bincount(edges.ravel(), minlength=n)
         spacing = np.bincount(edges.ravel(), weights=np.repeat(length, 2), minlength=n) / np.maximum(degree, 1)
