@@ -1,4 +1,4 @@
-"""Oxley's machining theory (pfemkit.studies.oxley): a closed form, an independent implementation, the scene adapter.
+"""Oxley's machining theory (pfemkit.studies.oxley, oxley_scene): a closed form, an independent implementation, scenes.
 
 * Perfectly plastic, rate and temperature independent material: ``n_eq = 0``
   and the interface condition ``F / h = k`` reads ``sin 2 lambda = sin 2 theta``,
@@ -24,7 +24,7 @@ from pfemkit.cli import main
 from pfemkit.errors import SceneError
 from pfemkit.materials.johnson_cook import JohnsonCook
 from pfemkit.scene import load_scene
-from pfemkit.studies import oxley
+from pfemkit.studies import oxley, oxley_scene
 from pfemkit.thermal.conduction import ThermalMaterial
 
 EXAMPLES = os.path.join(os.path.dirname(__file__), "..", "examples")
@@ -74,7 +74,7 @@ def test_johnson_cook_1045_matches_an_independent_implementation():
         room_temperature=room, melting_temperature=1733.15,
     )  # fmt: skip
     work = dataclasses.replace(
-        oxley.workpiece(jc, ThermalMaterial(density=7.862e-9, specific_heat=4.6e8, conductivity=50.0)),
+        oxley_scene.workpiece(jc, ThermalMaterial(density=7.862e-9, specific_heat=4.6e8, conductivity=50.0)),
         specific_heat=lambda T: (420.0 + 0.504 * (T - 273.15)) * 1e6,  # J/(kg K) in mm^2/(s^2 K)
         conductivity=lambda T: 52.61 - 0.0281 * (T - 273.15),  # W/(m K) = N/(s K)
     )
@@ -89,7 +89,7 @@ def test_johnson_cook_1045_matches_an_independent_implementation():
 
 def test_scene_adapter_reads_the_cut_and_the_command_prints_and_writes_it(tmp_path, capsys):
     scene = load_scene(os.path.join(EXAMPLES, "cutting_jc_steel_thermal.toml"))
-    cut, work, thermal = oxley.for_scene(scene)
+    cut, work, thermal = oxley_scene.for_scene(scene)
     assert (cut.speed, cut.depth, cut.rake_angle, thermal) == (pytest.approx(3333.333333), 0.45, 10.0, True)
     out = tmp_path / "oxley.json"
     assert main(["oxley", os.path.join(EXAMPLES, "cutting_jc_steel_thermal.toml"), "--json", str(out)]) == 0
@@ -109,7 +109,7 @@ def test_scene_adapter_reads_the_cut_and_the_command_prints_and_writes_it(tmp_pa
 def test_scene_adapter_names_what_the_theory_lacks(name, overrides, key):
     scene = load_scene(os.path.join(EXAMPLES, name), overrides)
     with pytest.raises(SceneError, match=key.replace(".", r"\.")):
-        oxley.for_scene(scene)
+        oxley_scene.for_scene(scene)
 
 
 def test_a_material_whose_chip_cannot_shear_at_the_interface_is_a_one_line_error(capsys):
@@ -122,6 +122,6 @@ def test_a_material_whose_chip_cannot_shear_at_the_interface_is_a_one_line_error
 def test_the_temperature_factors_are_checked(capsys):
     assert main(["oxley", os.path.join(EXAMPLES, "cutting_jc_steel_thermal.toml"), "--psi", "1.5"]) == 2
     assert "--psi must be in (0, 1], got 1.5" in capsys.readouterr().err
-    work = oxley.workpiece(JohnsonCook(bulk_modulus=1e5, shear_modulus=5e4, A=500.0, B=0.0, n=1.0), STEEL_HEAT)
+    work = oxley_scene.workpiece(JohnsonCook(bulk_modulus=1e5, shear_modulus=5e4, A=500.0, B=0.0, n=1.0), STEEL_HEAT)
     with pytest.raises(ValueError, match="eta must be in"):
         oxley.solve(oxley.Cut(speed=1e3, depth=0.1, rake_angle=0.0), work, eta=0.0)

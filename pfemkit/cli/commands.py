@@ -270,13 +270,13 @@ def _oxley(args):
     import json
 
     from ..scene import load_scene
-    from ..studies import oxley
+    from ..studies import oxley, oxley_scene
 
     for flag, value in (("--eta", args.eta), ("--psi", args.psi)):
         if not 0.0 < value <= 1.0:
             raise PfemkitError(f"{flag} must be in (0, 1], got {value:g}")
     scene = load_scene(args.scene, args.set)
-    cut, work, thermal = oxley.for_scene(scene)
+    cut, work, thermal = oxley_scene.for_scene(scene)
     try:
         answer = oxley.solve(cut, work, eta=args.eta, psi=args.psi)
     except ValueError as exc:

@@ -39,6 +39,7 @@ heat in mm^2/(s^2 K), conductivity in N/(s K) (pfemkit.thermal.conduction).
 The theory assumes a sharp tool and a chip that sticks along the rake face
 (the interface stress is the chip's flow stress, not a Coulomb friction):
 docs/thermal.md says what that means when it is read against a PFEM cut.
+:mod:`pfemkit.studies.oxley_scene` builds the cut and the workpiece of a scene.
 """
 
 from __future__ import annotations
@@ -118,36 +119,6 @@ class OxleySolution:
         out = {k: getattr(self, k) for k in self.__dataclass_fields__}
         out["imbalance"] = list(self.imbalance)
         return out
-
-
-def workpiece(material, heat) -> Workpiece:
-    """The :class:`Workpiece` of a pfemkit plastic material and a ``ThermalMaterial`` (density, c, K).
-
-    A Johnson-Cook or softened J2 material gives its rate and temperature
-    dependent flow stress; the paper's J2 material its strain hardening alone
-    (the theory's temperatures then do not act on the forces).
-    """
-    from ..materials.johnson_cook import JohnsonCook
-
-    if not hasattr(material, "hardening_index"):
-        raise ValueError(f"material {getattr(material, 'name', material)!r} has no flow stress: it is not plastic")
-    if isinstance(material, JohnsonCook):
-
-        def flow_stress(strain, rate, temperature):
-            return float(material.flow_stress(np.float64(strain), np.float64(rate), np.float64(temperature)))
-
-    else:
-
-        def flow_stress(strain, rate, temperature):
-            return float(material.flow_stress(np.float64(strain)))
-
-    return Workpiece(
-        flow_stress=flow_stress,
-        hardening_index=lambda strain: float(material.hardening_index(np.float64(strain))),
-        density=heat.density,
-        specific_heat=heat.specific_heat,
-        conductivity=heat.conductivity,
-    )
 
 
 class _State:
@@ -303,47 +274,3 @@ def solve(cut: Cut, work: Workpiece, *, eta: float = 0.9, psi: float = 0.9, samp
     )
     gaps = (_gap(s, "shear"), _gap(s, "normal"))
     return OxleySolution(**{k: float(v) for k, v in numbers.items()}, imbalance=tuple(float(g) for g in gaps))
-
-
-NOMINAL_STEEL_HEAT = dict(density=7.85e-9, specific_heat=4.6e8, conductivity=50.0)
-"""Heat properties used when a scene of a temperature-independent material has no ``[thermal]`` table."""
-
-
-def for_scene(scene) -> tuple[Cut, Workpiece, bool]:
-    """``(cut, workpiece, thermal)`` of a cutting scene; ``thermal`` is whether its flow stress knows temperature.
-
-    The speed is that of the scene's driven boundary along the cut, the depth
-    and rake angle the tool's, ``T_w`` the ``[thermal]`` initial temperature.
-    Raises :class:`~pfemkit.errors.SceneError` naming what the theory lacks.
-    """
-    from ..errors import SceneError
-    from ..materials.johnson_cook import JohnsonCook
-    from ..plugins import build
-    from ..thermal.conduction import ThermalMaterial
-
-    if scene.tool is None:
-        raise SceneError("tool", "the scene has no [tool]: Oxley's theory is of an orthogonal cut")
-    material = build(scene.material)
-    if not hasattr(material, "hardening_index"):
-        raise SceneError("material.model", f"{scene.material.name!r} is not plastic: the theory needs a flow stress")
-    thermal = isinstance(material, JohnsonCook)
-    if thermal and scene.thermal is None:
-        raise SceneError("thermal", f"the {scene.material.name} flow stress depends on temperature: give [thermal]")
-    speeds = [
-        abs(c.value)
-        for b in scene.boundaries
-        if b.kind == "velocity"
-        for c in b.components[:1]
-        if c.kind == "value" and c.value != 0.0
-    ]
-    if not speeds:
-        raise SceneError("boundary", "no boundary is driven along the cut (velocity = [v, ...] with v != 0)")
-    heat = scene.thermal.material if scene.thermal is not None else ThermalMaterial(**NOMINAL_STEEL_HEAT)
-    tw = scene.thermal.initial_temperature if scene.thermal is not None else 293.15
-    try:
-        cut = Cut(
-            speed=max(speeds), depth=scene.tool.depth_of_cut, rake_angle=scene.tool.rake_angle, workpiece_temperature=tw
-        )
-    except ValueError as exc:
-        raise SceneError("tool.rake_angle" if "rake" in str(exc) else "thermal.initial_temperature", str(exc)) from None
-    return cut, workpiece(material, heat), thermal
