@@ -166,7 +166,7 @@ def _kept_closed(parts: Parts, particles: Particles, kept: Particles, triangles:
             (x, base), keep = moved, trial
             given_back += 1
     log.debug(
-        "coarsening at the outline: %d of %d removals refused (they would open the body), %d with their area given back",
+        "coarsening at the outline: %d of %d removals refused (they would change the area), %d with their area given back",
         refused, len(risky), given_back,
     )  # fmt: skip
     kept = particles if x is particles.x else particles.updated(x=x)
@@ -197,18 +197,15 @@ def _area_given_back(parts, x, keep, neighbours, base, area, allowed):
     lost = base - area  # negative where the removal fills a dent of the outline
     reach = 0.5 * parts.scale.h_mean
 
-    def moved(delta):
-        y = x.copy()
-        y[[a, b]] += delta * normal
-        return y, _meshed_area(parts, y[keep])
-
     delta = lost / (2.0 * length)
     for _ in range(2):
         if not 0.0 < abs(delta) <= reach:
             return None
-        y, got = moved(delta)
+        y = x.copy()
+        y[[a, b]] += delta * normal
         if parts.tool is not None and np.any(parts.tool.contains(y[[a, b]])):
             return None
+        got = _meshed_area(parts, y[keep])
         if abs(got - base) <= allowed:
             return y, got
         gained = got - area
