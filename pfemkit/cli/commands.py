@@ -281,27 +281,7 @@ def _oxley(args):
         answer = oxley.solve(cut, work, eta=args.eta, psi=args.psi)
     except ValueError as exc:
         raise PfemkitError(f"Oxley's theory has no solution for scene '{scene.name}': {exc}") from None
-    warm = "" if thermal else "  (the material does not soften: temperatures do not act on the forces)"
-    print(
-        f"Oxley's theory (Lalwani's extension) for scene '{scene.name}': V = {cut.speed:g} mm/s, "
-        f"t1 = {cut.depth:g} mm, rake {cut.rake_angle:g} deg, T_w = {cut.workpiece_temperature:g} K, sharp tool"
-    )
-    rows = [
-        ("cutting force F_c", f"{answer.cutting_force:.1f} N/mm"),
-        ("thrust force F_t", f"{answer.thrust_force:.1f} N/mm"),
-        ("chip thickness", f"{answer.chip_thickness:.4g} mm (ratio {answer.chip_thickness_ratio:.3f})"),
-        ("shear angle", f"{answer.shear_angle:.2f} deg"),
-        ("contact length", f"{answer.contact_length:.4g} mm"),
-        ("friction ratio F/N", f"{answer.friction_ratio:.3f}"),
-        ("chip strain", f"{answer.chip_strain:.3f} (primary zone)"),
-        ("shear-zone temperature", f"{answer.shear_zone_temperature:.0f} K{warm}"),
-        ("chip temperature", f"{answer.chip_temperature:.0f} K{warm}"),
-        ("interface temperature", f"{answer.interface_temperature:.0f} K{warm}"),
-        ("C, delta", f"{answer.strain_rate_constant:.3f}, {answer.delta:.4f}"),
-        ("imbalance", "{:.1e}, {:.1e} of k_AB".format(*answer.imbalance)),
-    ]
-    for label, value in rows:
-        print(f"  {label:<24}{value}")
+    print(oxley_scene.report(scene.name, cut, answer, thermal))
     if args.json:
         with open(args.json, "w") as fh:
             json.dump({"scene": scene.name, "cut": vars(cut), **answer.as_dict()}, fh, indent=2)

@@ -131,8 +131,9 @@ def _kept_closed(parts: Parts, particles: Particles, kept: Particles, triangles:
     if parts.boundary is None or len(kept) == len(particles) or len(triangles) == 0:
         return kept
     removed = ~np.isin(particles.ids, kept.ids)
+    outline = boundary_edges(triangles)  # oriented: the material on the left
     on_outline = np.zeros(len(particles), dtype=bool)
-    on_outline[boundary_nodes(triangles)] = True
+    on_outline[outline.ravel()] = True
     edges = triangles[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
     near = on_outline.copy()
     near[edges[on_outline[edges[:, 0]], 1]] = True
@@ -148,7 +149,6 @@ def _kept_closed(parts: Parts, particles: Particles, kept: Particles, triangles:
     trial[risky] = False
     if abs(_meshed_area(parts, particles.x[trial]) - base) <= allowed[risky].sum():
         return kept
-    outline = boundary_edges(triangles)  # oriented: the material on the left
     following, preceding = dict(outline.tolist()), {b: a for a, b in outline.tolist()}
     x = particles.x
     refused = given_back = 0

@@ -84,3 +84,27 @@ def for_scene(scene) -> tuple[Cut, Workpiece, bool]:
     except ValueError as exc:
         raise SceneError("tool.rake_angle" if "rake" in str(exc) else "thermal.initial_temperature", str(exc)) from None
     return cut, workpiece(material, heat), thermal
+
+
+def report(name, cut, answer, thermal) -> str:
+    """The lines ``pfemkit oxley`` prints: the cut, then the theory's answer, one quantity a line."""
+    warm = "" if thermal else "  (the material does not soften: temperatures do not act on the forces)"
+    rows = [
+        ("cutting force F_c", f"{answer.cutting_force:.1f} N/mm"),
+        ("thrust force F_t", f"{answer.thrust_force:.1f} N/mm"),
+        ("chip thickness", f"{answer.chip_thickness:.4g} mm (ratio {answer.chip_thickness_ratio:.3f})"),
+        ("shear angle", f"{answer.shear_angle:.2f} deg"),
+        ("contact length", f"{answer.contact_length:.4g} mm"),
+        ("friction ratio F/N", f"{answer.friction_ratio:.3f}"),
+        ("chip strain", f"{answer.chip_strain:.3f} (primary zone)"),
+        ("shear-zone temperature", f"{answer.shear_zone_temperature:.0f} K{warm}"),
+        ("chip temperature", f"{answer.chip_temperature:.0f} K{warm}"),
+        ("interface temperature", f"{answer.interface_temperature:.0f} K{warm}"),
+        ("C, delta", f"{answer.strain_rate_constant:.3f}, {answer.delta:.4f}"),
+        ("imbalance", "{:.1e}, {:.1e} of k_AB".format(*answer.imbalance)),
+    ]
+    head = (
+        f"Oxley's theory (Lalwani's extension) for scene '{name}': V = {cut.speed:g} mm/s, "
+        f"t1 = {cut.depth:g} mm, rake {cut.rake_angle:g} deg, T_w = {cut.workpiece_temperature:g} K, sharp tool"
+    )
+    return "\n".join([head] + [f"  {label:<24}{value}" for label, value in rows])
