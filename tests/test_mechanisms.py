@@ -3,7 +3,8 @@
 * the paper's bad-element rule at the tool (§2.2), against a geometric check of its own;
 * A-PFEM's insertion threshold mu against the *initial* area of an element, bracketed;
 * alpha-2's distortion index (eq. 1) from Qhull's Delaunay triangulation, computed anew;
-* the state transfer by increments: exact where nothing changed, bounded by the elements'.
+* the state transfer by increments: exact where nothing changed, bounded by the elements';
+  the volume ratio as a density, which keeps the mesh's mass ``sum A_e / Je_e`` to round-off.
 """
 
 import os
@@ -21,7 +22,7 @@ from pfemkit.strategies import CloudScale, StepMesh
 from pfemkit.strategies.alpha_shape_2 import AlphaShape2, distortion_indices
 from pfemkit.strategies.gauss_point import GaussPointInsertion
 from pfemkit.tool import RigidTool
-from pfemkit.transfer import element_to_particles, increments_to_particles
+from pfemkit.transfer import JE, carried_state, element_to_particles, increments_to_particles, state_to_elements
 
 SQUARE = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
 
@@ -194,6 +195,46 @@ def test_transfer_of_increments_is_exact_for_a_uniform_change_and_bounded_otherw
         mine = np.flatnonzero((tri == node).any(axis=1))
         expected = (areas[mine, None] * increments[mine]).sum(axis=0) / areas[mine].sum()
         np.testing.assert_allclose(got[node], expected, rtol=1e-12, atol=1e-14)  # the area-weighted mean
+
+
+def _mass(points, tri, nodal_je):
+    """sum_e A_e / Je_e with Je_e the harmonic mean of the corners' (the density 1/Je averaged)."""
+    a, b, c = points[tri[:, 0]], points[tri[:, 1]], points[tri[:, 2]]
+    area = 0.5 * np.abs((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+    return float(sum(area[e] * np.mean([1.0 / nodal_je[k] for k in tri[e]]) for e in range(len(tri))))
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10**6))
+def test_the_state_transfer_keeps_the_mass_of_the_mesh_to_round_off(seed):
+    """A step's elements hold mass A_e / Je_e at its end; the particles' carried Je give that mass back on the mesh."""
+    rng = np.random.default_rng(seed)
+    pts, tri = structured_mesh([(0, 0), (1, 0), (1, 1), (0, 1)], 5, 4)
+    nodal = np.tile([1.0, 1.0, 1.0, 0.0, 1.0, 0.0], (len(pts), 1))
+    nodal[:, JE] = rng.uniform(0.95, 1.05, len(pts))
+    nodal[:, 5] = rng.uniform(0.0, 0.3, len(pts))
+    start = state_to_elements(tri, nodal)
+    np.testing.assert_allclose(1.0 / start[:, JE], (1.0 / nodal[tri, JE]).mean(axis=1), rtol=1e-15)
+    moved = pts + rng.uniform(-0.02, 0.02, pts.shape)  # the step's deformation: areas and Je change together
+    a, b, c = moved[tri[:, 0]], moved[tri[:, 1]], moved[tri[:, 2]]
+    end_area = 0.5 * np.abs((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+    end = start.copy()
+    end[:, JE] = start[:, JE] * rng.uniform(0.97, 1.03, len(tri))
+    end[:, 5] += rng.uniform(0.0, 0.1, len(tri))
+    carried = carried_state(tri, end_area, nodal, start, end)
+    element_mass = float((end_area / end[:, JE]).sum())
+    assert _mass(moved, tri, carried[:, JE]) == pytest.approx(element_mass, rel=1e-13)
+    # the other columns are the increments' area-weighted mean, as before
+    np.testing.assert_allclose(
+        carried[:, 5] - nodal[:, 5], increments_to_particles(tri, end_area, end - start, len(pts))[:, 5], atol=1e-15
+    )
+    # Je carried as itself (arithmetic means both ways) would not keep it: 1/Je is convex, so where Je
+    # varies the averaging takes mass away (Jensen's inequality)
+    plain_start = nodal[tri, JE].mean(axis=1)
+    plain_end = plain_start * end[:, JE] / start[:, JE]
+    plain = nodal[:, JE] + increments_to_particles(tri, end_area, (plain_end - plain_start)[:, None], len(pts))[:, 0]
+    lost = float((end_area / plain_end).sum()) - float((end_area / plain[tri].mean(axis=1)).sum())
+    assert lost > 1e-6 * element_mass
 
 
 def test_the_output_s_nodal_values_are_the_area_weighted_mean_of_the_elements_around():

@@ -26,7 +26,7 @@ from ..mesh.topology import boundary_nodes
 from ..particles import Particles
 from ..strategies.base import ContactReport
 from ..timing import phase
-from ..transfer import to_elements
+from ..transfer import state_to_elements
 from .conditions import BoundaryConditions
 from .heat_step import HeatAccount, heat_step
 from .parts import Parts
@@ -77,7 +77,7 @@ def solve_step(
     x_n, X0 = particles.x[active], particles.X0[active]
     nodal_state = particles.state[active]
     bases = Bases.build(x_n, tri)
-    element_cols = to_elements(tri, nodal_state)
+    element_cols = state_to_elements(tri, nodal_state)
     material = _step_material(parts, particles, active, tri, t1 - t0)
     system = parts.formulation.system(
         bases, material, MaterialState.from_columns(element_cols), nodal_Je=nodal_state[:, 4]

@@ -1,9 +1,9 @@
 """Steps 5 and 6 of the loop: move the particles and carry the Gauss-point state to them.
 
-The state is carried by increments (:func:`pfemkit.transfer.increments_to_particles`):
+The state is carried by increments (:func:`pfemkit.transfer.carried_state`):
 a particle keeps what it had and receives the area-weighted mean of its
 elements' changes over the step, so a remesh never smears a state that did
-not change. Free particles (outside every element) keep their velocity and
+not change; the volume ratio goes as a density, which keeps the mass. Free particles (outside every element) keep their velocity and
 are put back out of the tool if they would enter it.
 """
 
@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..particles import Particles
-from ..transfer import element_to_particles, increments_to_particles
+from ..transfer import carried_state, element_to_particles
 from .parts import Parts
 
 
@@ -31,9 +31,8 @@ def moved_particles(
     """The cloud at the end of a solved step (``ev``, ``z``) on the local mesh ``tri`` of the ``active`` particles."""
     n = len(particles)
     areas = bases.areas * ev.j
-    increments = ev.state.to_columns() - element_cols
     state1 = particles.state.copy()
-    state1[active] += increments_to_particles(tri, areas, increments, len(active))
+    state1[active] = carried_state(tri, areas, particles.state[active], element_cols, ev.state.to_columns())
     if ev.nodal_Je is not None:
         state1[active, 4] = ev.nodal_Je  # volume measured on the particles themselves: no transfer
     pressure1 = particles.pressure.copy()
