@@ -44,6 +44,41 @@ def test_the_free_node_moves_onto_the_tool_and_the_material_is_kept():
     assert np.all(signed_areas(new, kept) > 0)
 
 
+def test_where_all_three_nodes_count_as_on_the_tool_the_farthest_moves():
+    """C 0.005 under the tip, inside the tolerance 0.01: ABC has no free node, yet 0.0015 of it is material."""
+    x, tri = patch([A, B, (0.0, -0.005), D, E, F])
+    bad = WEDGE.overlapping_elements(x, tri, tolerance=0.01)
+    distance = WEDGE.closest(x).signed_distance
+    on_tool = distance <= 0.01
+    assert bad.tolist() == [True, False, False, False, False] and on_tool[[0, 1, 2]].all()
+    none_free = moved_onto_tool(WEDGE, x, tri, bad, on_tool, np.zeros(len(x), dtype=bool))
+    assert len(none_free[1]) == 0  # without the distances nothing is free to move
+    new, moved = moved_onto_tool(WEDGE, x, tri, bad, on_tool, np.zeros(len(x), dtype=bool), distance=distance)
+    assert moved.tolist() == [2]
+    np.testing.assert_allclose(new[2], [0.0, 0.0], atol=1e-15)
+    kept = tri[~bad]
+    before = material(WEDGE, x, tri)
+    assert before - material(WEDGE, x, kept) == pytest.approx(0.3 * 0.005, rel=1e-12)  # what the paper's rule drops
+    assert material(WEDGE, new, kept) == pytest.approx(before, rel=1e-14)
+    # a node already on the outline (within the clearance) is not moved
+    x[2] = (0.0, -0.0005)
+    assert (
+        len(
+            moved_onto_tool(
+                WEDGE,
+                x,
+                tri,
+                bad,
+                on_tool,
+                np.zeros(len(x), dtype=bool),
+                0.001,
+                distance=WEDGE.closest(x).signed_distance,
+            )[1]
+        )
+        == 0
+    )
+
+
 def test_a_fixed_particle_stays():
     x, tri = patch([A, B, C, D, E, F])
     bad = WEDGE.overlapping_elements(x, tri, tolerance=0.01)

@@ -89,13 +89,14 @@ def _move_onto_tool(parts: Parts, x: np.ndarray, triangles: np.ndarray, bad: np.
     from ..mesh.keep_material import moved_onto_tool
 
     nodes = np.unique(triangles[bad])
-    on_tool = np.zeros(len(x), dtype=bool)
-    on_tool[nodes] = parts.tool.closest(x[nodes]).signed_distance <= parts.on_tool_tolerance
+    distance = np.full(len(x), np.inf)
+    distance[nodes] = parts.tool.closest(x[nodes]).signed_distance
+    on_tool = distance <= parts.on_tool_tolerance
     fixed = np.zeros(len(x), dtype=bool)
     fixed[parts.anchors[parts.anchors < len(x)]] = True
     # just off the outline (0.01 h), as the refiner's tool points: not on a chord's corner, where the normal jumps
     clearance = 0.1 * parts.on_tool_tolerance
-    moved_x, moved = moved_onto_tool(parts.tool, x, triangles, bad, on_tool, fixed, clearance)
+    moved_x, moved = moved_onto_tool(parts.tool, x, triangles, bad, on_tool, fixed, clearance, distance)
     return moved_x, len(moved)
 
 

@@ -22,6 +22,10 @@ element. A move that would invert or flatten an element round ``C`` is
 halved until it does not (and left out after three halvings); prescribed
 particles do not move. The particle keeps its state: the move is a remap of
 the boundary by less than an element size, like the remeshing itself.
+
+Where all three nodes count as on the tool (within the loop's tolerance,
+0.1 of the cloud's mean spacing, which is the size of the elements a size
+field puts at the edge), ``C`` is the one farthest outside.
 """
 
 from __future__ import annotations
@@ -38,17 +42,27 @@ MIN_AREA_FRACTION = 0.05  # a moved element keeps at least this share of its are
 HALVINGS = 3
 
 
-def moved_onto_tool(tool, points, triangles, bad, on_tool, fixed, clearance=0.0):
+def moved_onto_tool(tool, points, triangles, bad, on_tool, fixed, clearance=0.0, distance=None):
     """``(points, moved)``: ``points`` with the free node of each bad element moved onto ``tool``.
 
     ``triangles`` is the remesh (counter-clockwise), ``bad`` the mask of its
     bad elements, ``on_tool`` the mask of the particles that count as on the
     tool, ``fixed`` that of the particles that must not move; a node goes
-    ``clearance`` outside the outline, along its normal. Returns a new array
-    and the indices of the particles moved.
+    ``clearance`` outside the outline, along its normal. With ``distance``
+    (the particles' signed distance to the tool), a bad element whose three
+    nodes all count as on the tool has its farthest one moved, if it is more
+    than ``clearance`` outside: where the cloud is refined to the tolerance's
+    size (the size field at the edge) every bad element is of that kind, and
+    the part of it outside the tool is material. Returns a new array and the
+    indices of the particles moved.
     """
     x = np.array(points, dtype=float)
-    free = triangles[bad][~on_tool[triangles[bad]]]
+    corners = triangles[bad]
+    free = corners[~on_tool[corners]]
+    if distance is not None and len(corners):
+        all_on = on_tool[corners].all(axis=1)
+        farthest = corners[all_on, np.argmax(distance[corners[all_on]], axis=1)]
+        free = np.concatenate([free, farthest[distance[farthest] > clearance]])
     candidates = np.unique(free)
     candidates = candidates[~fixed[candidates]]
     if len(candidates) == 0:
