@@ -108,3 +108,32 @@ def test_an_order_far_from_the_method_s_is_flagged():
     assert g.behaviour is Behaviour.MONOTONE and g.order < 0.5 and not g.plausible
     assert g.as_dict()["order_plausible"] is False
     assert grid_convergence([0.1, 0.05, 0.025], power_law(1.0, 1.0, 2.0, [0.1, 0.05, 0.025])).plausible
+
+
+def test_where_the_depth_of_cut_converges_too_the_reference_is_the_force_per_depth_at_the_scene_s_depth():
+    """F_c = k(h) d(h): the force per depth k converges at order 2 to 900 N/mm^2 while each cloud cuts
+    d(h) = 0.45 (1 - h / 2). F_c alone then has an order of 0.29 (not plausible); the reference is k's
+    extrapolation times the scene's depth, 405 N/mm."""
+    from pfemkit.studies.reference import add_errors, convergence
+
+    h = [0.2, 0.1, 0.05, 0.025]
+    rows = []
+    for v in h:
+        k, depth = 900.0 * (1.0 + 2.0 * v**2), 0.45 * (1.0 - 0.5 * v)
+        rows.append({"variant": "adaptive", "value": v, "converged": True, "cutting_force": k * depth,
+                     "thrust_force": -30.0, "chip_thickness": float("nan"), "shear_angle": 25.0, "cut_depth": depth,
+                     "specific_cutting_force": k, "nominal_depth": 0.45, "sigma_xx": [1.0]})  # fmt: skip
+    grids = convergence(rows)
+    force, specific = grids["adaptive"]["cutting_force"], grids["adaptive"]["specific_cutting_force"]
+    assert (
+        force.behaviour is Behaviour.MONOTONE and force.order == pytest.approx(0.29, abs=0.01) and not force.plausible
+    )
+    assert specific.order == pytest.approx(2.0, rel=1e-9) and specific.extrapolated == pytest.approx(900.0, rel=1e-12)
+    ref = add_errors(rows, grids)
+    assert ref["force_reference"] == "extrapolated per depth of cut"
+    assert ref["cutting_force"] == pytest.approx(405.0, rel=1e-12)
+    finest = rows[-1]
+    assert finest["force_error"] == pytest.approx(abs(finest["cutting_force"] - 405.0) / 405.0, rel=1e-12)
+    # runs of different scene depths have no one depth to scale to: the finest run is the reference
+    rows[0]["nominal_depth"] = 0.3
+    assert add_errors(rows)["force_reference"] == "finest run"

@@ -154,8 +154,23 @@ def test_work_precision_study_on_a_local_cluster(tmp_path):
         best = min(monotone, key=lambda v: monotone[v].gci_fine)
         assert ref["force_reference"] == "extrapolated" and ref["variant"] == best
         assert ref["cutting_force"] == monotone[best].extrapolated and ref["value"] == 0.1
-    else:
-        assert ref["force_reference"] == "finest run" and (ref["variant"], ref["value"]) == ("pfem", 0.1)
+    else:  # then the force per depth of cut, extrapolated and taken at the scene's depth, if one converges
+        per_depth = {
+            v: g["specific_cutting_force"] for v, g in result.convergence.items() if "specific_cutting_force" in g
+        }
+        plausible = {v: g for v, g in per_depth.items() if g.plausible}
+        if plausible:
+            best = min(plausible, key=lambda v: plausible[v].gci_fine)
+            assert ref["force_reference"] == "extrapolated per depth of cut" and ref["variant"] == best
+            assert ref["cutting_force"] == pytest.approx(plausible[best].extrapolated * 0.45, rel=1e-12)
+        else:
+            assert ref["force_reference"] == "finest run" and (ref["variant"], ref["value"]) == ("pfem", 0.1)
+    for r in good:  # the force per depth of cut the run took, and the depth the scene asks for
+        assert r["nominal_depth"] == 0.45
+        if np.isfinite(r["cut_depth"]):
+            assert r["specific_cutting_force"] == pytest.approx(r["cutting_force"] / r["cut_depth"], rel=1e-12)
+        else:  # the cut has not passed the edge: no depth yet
+            assert np.isnan(r["specific_cutting_force"])
     report = json.loads(open(os.path.join(out, "convergence.json")).read())
     assert report["reference"]["force_reference"] == ref["force_reference"]
     assert report["variants"]["pfem"]["cutting_force"]["spacings"] == [0.1, 0.13, 0.16, 0.2]

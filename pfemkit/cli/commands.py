@@ -215,6 +215,9 @@ def _study(args):
         g = grids.get("cutting_force")
         if g is not None:
             print(f"{variant:>6} Fc over {key}: {_convergence_line(g)}")
+        g = grids.get("specific_cutting_force")
+        if g is not None:
+            print(f"{variant:>6} Fc / cut depth over {key}: {_convergence_line(g)}")
     if ref is not None:
         print(f"force reference: {ref['force_reference']} ({ref['variant']}), Fc = {ref['cutting_force']:.2f} N/mm")
     print(

@@ -45,8 +45,9 @@ def draw_work_precision(rows, ref, key, path):
             ax.text(0.5, 0.5, "no finite errors", ha="center", va="center", transform=ax.transAxes)
     if ref is not None:
         sigma = f"{ref['variant']} at {key} = {ref['value']:g}"
-        if ref.get("force_reference") == "extrapolated":
-            title = f"force reference: {ref['variant']} extrapolated, {ref['cutting_force']:.5g} N/mm; σxx: {sigma}"
+        if ref.get("force_reference", "").startswith("extrapolated"):
+            how = ref["force_reference"]
+            title = f"force reference: {ref['variant']} {how}, {ref['cutting_force']:.5g} N/mm; σxx: {sigma}"
         else:
             title = f"reference: {sigma}"
         fig.suptitle(title, fontsize=9)

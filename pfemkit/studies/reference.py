@@ -9,7 +9,8 @@ See :mod:`pfemkit.studies.work_precision` for what is measured and
 
 import numpy as np
 
-QUANTITIES = ("cutting_force", "thrust_force", "chip_thickness", "shear_angle")
+QUANTITIES = ("cutting_force", "thrust_force", "chip_thickness", "shear_angle", "specific_cutting_force")
+"""What each variant's grid convergence is computed for; the last is ``cutting_force / cut_depth`` (N/mm^2)."""
 
 
 def convergence(rows) -> dict:
@@ -36,10 +37,13 @@ def add_errors(rows, grids=None):
     monotone = [(g["cutting_force"].gci_fine, v) for v, g in grids.items()
                 if "cutting_force" in g and g["cutting_force"].plausible]  # fmt: skip
     variant = min(monotone)[1] if monotone else None
-    pool = [r for r in ok if r["variant"] == (variant or "pfem")] or ok
+    specific = None if monotone else _specific_reference(ok, grids)
+    pool = [r for r in ok if r["variant"] == (variant or (specific or {}).get("variant") or "pfem")] or ok
     ref = dict(min(pool, key=lambda r: r["value"]), force_reference="finest run")
     if variant is not None:
         ref.update(cutting_force=grids[variant]["cutting_force"].extrapolated, force_reference="extrapolated")
+    elif specific is not None:
+        ref.update(specific)
     sref = np.asarray(ref["sigma_xx"], dtype=float)
     for r in rows:
         if r not in ok:
@@ -54,6 +58,28 @@ def add_errors(rows, grids=None):
             else float("nan")
         )
     return ref
+
+
+def _specific_reference(ok, grids):
+    """The force at the scene's depth of cut from the extrapolated ``F_c / cut depth``, or ``None``.
+
+    Used when no variant's ``F_c`` has a plausible order. With separation at
+    the edge each resolution cuts a depth of its own (:func:`unequal_cut_depths`),
+    and ``F_c`` mixes two errors, the force per depth and the depth; when they
+    partly cancel its observed order is meaningless. The force per depth
+    (the specific cutting force) can then still converge at a plausible order,
+    and its extrapolation times the scene's depth is the force the scene asks for.
+    """
+    best = []
+    for v, g in grids.items():
+        k = g.get("specific_cutting_force")
+        depths = {r["nominal_depth"] for r in ok if r["variant"] == v and np.isfinite(r.get("nominal_depth", np.nan))}
+        if k is not None and k.plausible and len(depths) == 1:
+            best.append((k.gci_fine, v, k.extrapolated * depths.pop()))
+    if not best:
+        return None
+    _, variant, force = min(best)
+    return {"variant": variant, "cutting_force": force, "force_reference": "extrapolated per depth of cut"}
 
 
 CUT_DEPTH_SPREAD = 0.01

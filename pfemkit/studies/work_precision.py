@@ -131,7 +131,13 @@ def run_member(source, directory, rerun=False):
             cutting_force=float(h["tool_force_x"][steady].mean()),
             thrust_force=float(h["tool_force_y"][steady].mean()),
             **{name: _finite_mean(h, name, steady) for name in ("chip_thickness", "shear_angle", "cut_depth")},
+            nominal_depth=float("nan")
+            if scene.tool is None or scene.tool.depth_of_cut is None
+            else scene.tool.depth_of_cut,
             **_steadiness(run.summary),
+        )
+        row.update(
+            specific_cutting_force=row["cutting_force"] / row["cut_depth"] if row["cut_depth"] > 0 else float("nan"),
             sigma_xx=interpolate(last.points, last.triangles, last.point_data["sigma_xx"], queries).tolist(),
         )
     except Exception as exc:  # a failed run is reported, not raised: the study goes on
@@ -205,7 +211,7 @@ def write_study(rows, ref, out, key, grids=None):
     import csv
 
     cols = ["variant", key, "n_particles", "n_particles_final", "wall_time", "cutting_force", "thrust_force",
-            "chip_thickness", "shear_angle", "cut_depth", "steady", "steady_change_percent", "force_error", "sigma_error", "converged", "reused", "message",
+            "chip_thickness", "shear_angle", "cut_depth", "specific_cutting_force", "steady", "steady_change_percent", "force_error", "sigma_error", "converged", "reused", "message",
             "directory"]  # fmt: skip
     import io
 
