@@ -3,8 +3,9 @@
 The state is carried by increments (:func:`pfemkit.transfer.carried_state`):
 a particle keeps what it had and receives the area-weighted mean of its
 elements' changes over the step, so a remesh never smears a state that did
-not change; the volume ratio goes as a density, which keeps the mass. Free particles (outside every element) keep their velocity and
-are put back out of the tool if they would enter it.
+not change; the volume ratio goes as a density, which keeps the mass. Free
+particles (outside every element) keep their velocity and are put back out
+of the tool if they would enter it.
 """
 
 from __future__ import annotations

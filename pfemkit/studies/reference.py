@@ -21,7 +21,10 @@ def convergence(rows) -> dict:
     for variant in dict.fromkeys(r["variant"] for r in rows):
         ok = [r for r in rows if r["variant"] == variant and r.get("converged") and "cutting_force" in r]
         out[variant] = {
-            q: grid_convergence([r["value"] for r in ok if np.isfinite(r[q])], [r[q] for r in ok if np.isfinite(r[q])])
+            q: grid_convergence(
+                [r["value"] for r in ok if np.isfinite(r.get(q, np.nan))],
+                [r[q] for r in ok if np.isfinite(r.get(q, np.nan))],
+            )
             for q in QUANTITIES
             if sum(np.isfinite(r.get(q, np.nan)) for r in ok) >= 1
         }
