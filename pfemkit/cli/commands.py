@@ -212,12 +212,9 @@ def _study(args):
             + ("" if r.get("converged") else f"  FAILED: {r.get('message')}")
         )
     for variant, grids in (result.convergence or {}).items():
-        g = grids.get("cutting_force")
-        if g is not None:
-            print(f"{variant:>6} Fc over {key}: {_convergence_line(g)}")
-        g = grids.get("specific_cutting_force")
-        if g is not None:
-            print(f"{variant:>6} Fc / cut depth over {key}: {_convergence_line(g)}")
+        for quantity, label in (("cutting_force", "Fc"), ("specific_cutting_force", "Fc / cut depth")):
+            if quantity in grids:
+                print(f"{variant:>6} {label} over {key}: {_convergence_line(grids[quantity])}")
     if ref is not None:
         print(f"force reference: {ref['force_reference']} ({ref['variant']}), Fc = {ref['cutting_force']:.2f} N/mm")
     print(
