@@ -7,8 +7,18 @@ from scipy.optimize import brentq
 STEEL = {"model": "j2", "E": 210e3, "nu": 0.3, "yield_stress": 450.0, "hardening_modulus": 129.0}
 
 
+# Newton's tolerances for the tests that compare against an independent computation to 1e-8 or so:
+# the defaults (1e-5 of the reference force, docs/formulation.md) are an engineering accuracy, and
+# the algebraic error must lie far below what such a test asserts
+TIGHT_SOLVER = {"residual_tolerance": 1e-9, "increment_tolerance": 1e-10}
+TIGHT_SOLVER_OVERRIDES = [f"solver.{key}={value}" for key, value in TIGHT_SOLVER.items()]
+
+
 def block_scene(material, *, kind="mixed-up", size=(1.0, 1.0), spacing=0.25, steps=10, top=-0.1, **extra):
-    """Unit block on frictionless supports (left ux=0, bottom uy=0), top pulled/pushed to ``top``."""
+    """Unit block on frictionless supports (left ux=0, bottom uy=0), top pulled/pushed to ``top``.
+
+    Newton runs to :data:`TIGHT_SOLVER` unless ``extra`` names a ``solver`` table.
+    """
     w, h = size
     scene = {
         "name": "block",
@@ -22,6 +32,7 @@ def block_scene(material, *, kind="mixed-up", size=(1.0, 1.0), spacing=0.25, ste
         ],
         "probe": [{"name": "corner", "point": [w, h]}],
         "time": {"steps": steps},
+        "solver": dict(TIGHT_SOLVER),
     }
     scene.update(extra)
     return scene

@@ -25,6 +25,10 @@ def test_run_one_measures_step_floor_and_phases():
         assert sum(r["phases"].values()) <= r["step_time"] * 1.0001
     assert summary["n_particles"] == 147 and summary["peak_memory_mb"] > 10
     assert summary["ratio"] == pytest.approx(summary["step_time"] / summary["floor"])
+    one = np.mean([r["delaunay"] for r in result["steps"]]) + np.mean([r["factor_solve"] for r in result["steps"]])
+    assert summary["ratio_to_one"] == pytest.approx(summary["step_time"] / one)
+    # the floor counts every Newton iteration's factorisation, the other ratio one a step
+    assert summary["ratio_to_one"] > summary["ratio"]
     assert sum(summary["phases"].values()) == pytest.approx(summary["step_time"])  # "other" closes the sum
     assert summary["heat"] == 0.0  # an isothermal scene conducts nothing
 

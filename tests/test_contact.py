@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from conftest import central_differences
+from conftest import TIGHT_SOLVER, central_differences
 
 import pfemkit
 from pfemkit.strategies import CloudScale
@@ -95,6 +95,7 @@ def test_a_block_sliding_under_a_punch_carries_coulomb_friction():
     mu = 0.3
     scene = _block(None, punch, {"kind": "node-to-surface", "penalty": 1e4, "friction": mu})
     scene["boundary"][0]["displacement"] = [0.05, 0.01]  # 0.0125 of slip a step: sliding (delta = 1e-4)
+    scene["solver"] = dict(TIGHT_SOLVER)  # the base's reaction equals the tool's force to Newton's tolerance
     result = pfemkit.simulate(scene)
     assert result.converged
     fx, fy = result.history["tool_force_x"], result.history["tool_force_y"]

@@ -5,6 +5,7 @@ import os
 
 import numpy as np
 import pytest
+from conftest import TIGHT_SOLVER_OVERRIDES
 from scipy.spatial import Delaunay
 
 import pfemkit
@@ -154,7 +155,9 @@ def test_a_long_perfectly_plastic_cut_is_steady_and_near_merchant(tmp_path):
     """
     scene = pfemkit.load_scene(
         os.path.join(ROOT, "examples", "cutting_pfem_alpha1.toml"),
-        ["time.steps=400", "time.t_end=4.0", "material.hardening_modulus=0", "output.vtk=false"],
+        # Newton to TIGHT_SOLVER: the base's work equals F_c dx to its tolerance (asserted below)
+        ["time.steps=400", "time.t_end=4.0", "material.hardening_modulus=0", "output.vtk=false"]
+        + TIGHT_SOLVER_OVERRIDES,
     )
     h = pfemkit.simulate(scene).history
     assert len(h) == 400

@@ -21,7 +21,8 @@ def _params():
 
 
 # the measured outcome of every case (docs/robustness.md): a regression to a clean stop fails
-STOPS = {"dt x 100 (one step of 1 mm)"}  # E/sigma_Y = 1e6 converges since the classical retry
+# (E/sigma_Y = 1e6 converges since the classical retry; the one step of 1 mm since the shifted correction)
+STOPS = set()
 
 
 @pytest.mark.parametrize("name", list(_params()))

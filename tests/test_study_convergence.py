@@ -19,6 +19,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import TIGHT_SOLVER
 
 from pfemkit.studies.work_precision import study
 
@@ -46,6 +47,7 @@ def push_scene(spacing):
         "boundary": [{"name": "platen", "select": {"x": 0.0}, "displacement": [PUSH, 0.0], "amplitude": HOLD}],
         "time": {"steps": 10, "t_end": 1.0},
         "output": {"every": 10},
+        "solver": dict(TIGHT_SOLVER),  # the algebraic error far below the discretisation's 3e-4
     }
 
 

@@ -73,6 +73,14 @@ class StepProblem:
         """Formulation evaluation at ``z`` (external loads are added in :meth:`residual`)."""
         return self.system.evaluate(z, tangent=tangent)
 
+    def inverts(self, z):
+        """Whether ``z`` inverts an element (``det F <= 0``): the geometric check alone, no material update."""
+        assembler = getattr(self.system, "assembler", None)
+        if assembler is None:
+            return False
+        f2 = assembler.deformation_gradient(z[: self.n_u])
+        return bool(np.any(f2[:, 0, 0] * f2[:, 1, 1] - f2[:, 0, 1] * f2[:, 1, 0] <= 0.0))
+
     def residual(self, ev, z):
         """``f_int - f_ext`` at ``z``."""
         f_ext, _ = self._external(z)

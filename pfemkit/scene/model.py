@@ -132,8 +132,8 @@ class SolverOptions:
     """Newton-Raphson controls (see docs/formulation.md, "Newton")."""
 
     max_iterations: int = 25
-    residual_tolerance: float = 1e-9
-    increment_tolerance: float = 1e-10
+    residual_tolerance: float = 1e-5
+    increment_tolerance: float = 1e-6
     line_search: str = "auto"  # "auto" | "admissible" | "residual" | "energy" | "none"; auto is resolved at load
     max_cutbacks: int = 6
     linear: str = "auto"  # "auto" | "superlu" | "pardiso" (pfemkit.fem.linear)

@@ -34,6 +34,9 @@ def summarize(result):
         "factor_solve": mean("factor_solve"),
         "heat": float(np.mean([r.get("heat", 0.0) for r in rows])) if rows else 0.0,  # a thermal run's conduction
         "ratio": step_time / mean("floor") if rows else float("nan"),
+        # against what a consistent Newton from a good start needs at the least: one Delaunay and one
+        # factorisation a step, so that this ratio also counts the iterations
+        "ratio_to_one": step_time / (mean("delaunay") + mean("factor_solve")) if rows else float("nan"),
         "phases": phases,
         "peak_memory_mb": result["peak_memory_mb"],
         "error": result.get("error", ""),
@@ -61,6 +64,7 @@ def format_summary(s):
         f"    {'floor':<14}{ms(s['floor'])}   (Delaunay {1e3 * s['delaunay']:.1f} ms + "
         f"{s['newton_per_step']:.1f} x factorise-and-solve {1e3 * s['factor_solve']:.1f} ms)",
         f"    step / floor  {s['ratio']:9.2f}",
+        f"    step / (Delaunay + one factorise-and-solve) {s['ratio_to_one']:6.2f}",
     ]
     return "\n".join(lines)
 
@@ -70,15 +74,15 @@ def markdown_table(document):
     scenes = [s for s in document["scenes"] if not s["error"]]
     head = (
         "| scene | particles | steps | Newton its/step (cut back) | median / p95 / max | step (ms) | floor (ms) "
-        "| step / floor | peak memory (MB) |"
+        "| step / floor | step / (Delaunay + one factorisation) | peak memory (MB) |"
     )
-    lines = [head, "|---|---|---|---|---|---|---|---|---|"]
+    lines = [head, "|---|---|---|---|---|---|---|---|---|---|"]
     for s in scenes:
         hist = s.get("newton_histogram") or {"median": 0, "p95": 0, "max": 0}
         lines.append(
             f"| {s['scene']} | {s['n_particles']} | {s['steps']} | {s['newton_per_step']:.1f} "
             f"({s['newton_failed_per_step']:.1f}) | {hist['median']:.0f} / {hist['p95']:.0f} / {hist['max']} "
-            f"| {1e3 * s['step_time']:.0f} | {1e3 * s['floor']:.0f} | {s['ratio']:.2f} | {s['peak_memory_mb']:.0f} |"
+            f"| {1e3 * s['step_time']:.0f} | {1e3 * s['floor']:.0f} | {s['ratio']:.2f} | {s.get('ratio_to_one', float('nan')):.2f} | {s['peak_memory_mb']:.0f} |"
         )
     phases = list(scenes[0]["phases"]) if scenes else []
     lines += ["", "| ms per step | " + " | ".join(s["scene"] for s in scenes) + " |"]
