@@ -1,7 +1,7 @@
 """The sparse direct solver behind every Newton correction.
 
-``scipy`` (SuperLU with scipy's COLAMD ordering) is always there and is
-the default. Intel MKL PARDISO through ``pypardiso`` (``pip install
+``scipy`` (SuperLU, with minimum degree on ``A + A^T`` in its symmetric
+mode: :data:`SUPERLU_OPTIONS`) is always there and is the default. Intel MKL PARDISO through ``pypardiso`` (``pip install
 "pfemkit[fast]"``) is taken automatically when it is installed, for systems
 of :data:`PARDISO_FROM` unknowns and more: it is multithreaded and two to
 three times faster there, while SuperLU wins on small ones. ``solver.linear``
@@ -56,7 +56,7 @@ def _pardiso_solver():
 
 def solver_name(kind="auto"):
     """A readable name of the solver ``kind`` resolves to, for reports."""
-    names = {"superlu": "scipy SuperLU (COLAMD)", "pardiso": "MKL PARDISO (pypardiso)"}
+    names = {"superlu": "scipy SuperLU (MMD on A+A^T, symmetric mode)", "pardiso": "MKL PARDISO (pypardiso)"}
     if kind == "auto" and pardiso_available():
         return f"{names['superlu']} below {PARDISO_FROM} unknowns, {names['pardiso']} from there"
     return names[resolve(kind)]
@@ -75,10 +75,7 @@ def factorize(matrix, kind="auto"):
         solver.remove_stored_factorization()
         solver.factorize(csr)
         return lambda rhs: solver.solve(csr, rhs)
-    import scipy.sparse.linalg as spla
-
-    lu = spla.splu(matrix.tocsc(), permc_spec="COLAMD")
-    return lu.solve
+    return _superlu(matrix).solve
 
 
 def spsolve(matrix, rhs, kind="auto"):
@@ -89,9 +86,20 @@ def spsolve(matrix, rhs, kind="auto"):
         # here factorises afresh, as SuperLU does (and as the benchmark's floor assumes)
         solver.remove_stored_factorization()
         return solver.solve(matrix.tocsr(), rhs)
+    return _superlu(matrix).solve(rhs)
+
+
+# SuperLU's options for the tangents here, whose pattern is symmetric (the values are not, with
+# friction): minimum degree on A + A^T with SymmetricMode, which prefers the diagonal pivot while
+# it is at least this fraction of its column's largest entry. Against scipy's default (COLAMD,
+# partial pivoting), measured on cutting tangents of 2,031, 6,105 and 16,744 unknowns: 5.2 against
+# 10.5-12.3 ms, 24 against 35 ms and 88 against 133 ms, fill 28 %, 16 % and 33 % less, relative
+# residuals 1e-15 either way (docs/performance.md). Without SymmetricMode the same ordering was
+# slower than COLAMD at the largest size (1.27 against 0.15 s).
+SUPERLU_OPTIONS = {"permc_spec": "MMD_AT_PLUS_A", "diag_pivot_thresh": 0.01, "options": {"SymmetricMode": True}}
+
+
+def _superlu(matrix):
     import scipy.sparse.linalg as spla
 
-    # COLAMD, scipy's default: on the 5.7k-particle cutting tangent (16,744 unknowns) it
-    # factorises and solves in 0.15 s; minimum degree on A + A^T leaves a third less fill
-    # but takes 1.27 s, SuperLU's ordering itself being slow, for any pivot threshold 1 .. 0.01
-    return spla.spsolve(matrix, rhs)
+    return spla.splu(matrix.tocsc(), **SUPERLU_OPTIONS)
