@@ -35,6 +35,25 @@ def test_pattern_sums_duplicates():
     np.testing.assert_array_equal(pattern.assemble(blocks).toarray(), expected)
 
 
+@pytest.mark.parametrize("pressure", [False, True], ids=["displacement", "mixed"])
+def test_the_p1_pattern_is_the_general_one_entry_for_entry(pressure):
+    """``for_p1`` against ``build`` on the same dof lists, with a node in no element (a row left empty)."""
+    rng = np.random.default_rng(3)
+    points = rng.random((60, 2))
+    tri = Delaunay(points).simplices
+    tri = np.where(tri >= 17, tri + 1, tri)  # node 17 belongs to no element
+    n = 61
+    u = (2 * tri[:, :, None] + np.arange(2)).reshape(-1, 6)
+    dofs = np.hstack([u, 2 * n + tri]) if pressure else u
+    general = SparsePattern.build(dofs, (3 if pressure else 2) * n)
+    fast = SparsePattern.for_p1(tri, n, pressure=pressure)
+    assert fast.shape == general.shape
+    np.testing.assert_array_equal(fast.indptr, general.indptr)
+    np.testing.assert_array_equal(fast.indices, general.indices)
+    np.testing.assert_array_equal(fast.slot, general.slot)
+    assert general.indptr[2 * 17 + 2] == general.indptr[2 * 17]  # node 17's rows are empty
+
+
 def test_deformation_gradient_and_force(mesh):
     rng = np.random.default_rng(1)
     a = P1Assembler(mesh)

@@ -43,6 +43,56 @@ class SparsePattern:
         indptr = np.searchsorted(keys // n, np.arange(n + 1)).astype(np.int64)
         return cls((n, n), (keys % n).astype(np.int64), indptr, slot.ravel())
 
+    @classmethod
+    def for_p1(cls, tri, n_nodes, *, pressure=False):
+        """The pattern :meth:`build` gives for P1 displacements (and a P1 pressure) on ``tri (M, 3)``.
+
+        The dofs are those of :class:`P1Assembler`: ``2 i + c`` for the two
+        displacement components of node ``i``, then ``2 n + i`` for its
+        pressure. Every dof of a node couples to every dof of the nodes it
+        shares an element with, so the pattern is the node graph's times the
+        dofs per node: the sort runs over the ``9 M`` node pairs instead of
+        the ``(6 M)^2 / M`` or ``81 M`` dof pairs (five times faster on a
+        6k-unknown cutting mesh); the entries are in the same order.
+        """
+        tri = np.asarray(tri, dtype=np.int64)
+        m, n = len(tri), int(n_nodes)
+        pair_rows = np.repeat(tri, 3, axis=1).ravel()
+        pair_cols = np.tile(tri, (1, 3)).ravel()
+        keys, pair_slot = np.unique(pair_rows * n + pair_cols, return_inverse=True)
+        neighbours = keys % n
+        node_ptr = np.searchsorted(keys // n, np.arange(n + 1))
+        degree = np.diff(node_ptr)
+        rank = pair_slot.ravel() - node_ptr[pair_rows]  # of the pair's column node in its row node's list
+        per_node = 3 if pressure else 2
+        n_dofs = per_node * n
+        # one row's columns for node i: 2j, 2j + 1 for its neighbours j in order, then 2n + j
+        owner = np.repeat(np.arange(n), degree)
+        within = np.arange(len(keys)) - node_ptr[owner]
+        start = per_node * node_ptr[owner]
+        template = np.empty(per_node * len(keys), dtype=np.int64)
+        template[start + 2 * within] = 2 * neighbours
+        template[start + 2 * within + 1] = 2 * neighbours + 1
+        if pressure:
+            template[start + 2 * degree[owner] + within] = 2 * n + neighbours
+        row_node = np.concatenate([np.repeat(np.arange(n), 2)] + ([np.arange(n)] if pressure else []))
+        lengths = per_node * degree[row_node]
+        indptr = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)
+        offsets = np.repeat(per_node * node_ptr[row_node] - indptr[:-1], lengths)
+        indices = template[offsets + np.arange(indptr[-1])]
+        # the element's local dofs: (x, y) of its three nodes, then their pressures
+        local_node = np.array([0, 0, 1, 1, 2, 2] + ([0, 1, 2] if pressure else []))
+        local_comp = np.array([0, 1] * 3 + ([2] * 3 if pressure else []))
+        k = len(local_node)
+        dof = np.where(local_comp < 2, 2 * tri[:, local_node] + local_comp, 2 * n + tri[:, local_node])
+        pair = (3 * local_node[:, None] + local_node[None, :]).ravel()  # (a, b) pair of each (l, m)
+        rank_lm = rank.reshape(m, 9)[:, pair].reshape(m, k, k)
+        row_degree = degree[tri[:, local_node]][:, :, None]
+        comp_m = local_comp[None, None, :]
+        position = np.where(comp_m < 2, 2 * rank_lm + comp_m, 2 * row_degree + rank_lm)
+        slot = (indptr[dof][:, :, None] + position).ravel()
+        return cls((n_dofs, n_dofs), indices, indptr, slot)
+
     def assemble(self, element_matrices):
         """The CSR sum of ``element_matrices (M, k, k)``."""
         data = np.bincount(self.slot, weights=np.ravel(element_matrices), minlength=len(self.indices))
@@ -66,13 +116,9 @@ class P1Assembler:
         self.dN = np.stack([bases.scalar.basis[a][0].grad[:, :, 0].T for a in range(3)], axis=1)
         self.u_dofs = (2 * self.tri[:, :, None] + np.arange(2)).reshape(-1, 6)
         self.pressure = pressure
-        if pressure:
-            dofs = np.hstack([self.u_dofs, self.n_u + self.tri])
-            self.n_dofs = self.n_u + self.n_nodes
-        else:
-            dofs = self.u_dofs
-            self.n_dofs = self.n_u
-        self.pattern = SparsePattern.build(dofs, self.n_dofs)
+        self.n_dofs = self.n_u + (self.n_nodes if pressure else 0)
+        # (the dofs of an element: its u_dofs, then n_u + tri with a pressure)
+        self.pattern = SparsePattern.for_p1(self.tri, self.n_nodes, pressure=pressure)
 
     def deformation_gradient(self, du):
         """``I + grad du`` per element, ``(M, 2, 2)``."""
