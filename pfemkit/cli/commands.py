@@ -26,7 +26,8 @@ def _run(args):
 
         if saved.scene_hash != resume_hash(scene):  # refused here, in one line, before the run's header
             raise PfemkitError(f"cannot resume in {args.out}: {what_differs(scene, args.out)}")
-        if saved.step >= scene.time.steps:
+        t_saved = float(saved.history["time"][-1]) if len(saved.history) else 0.0
+        if scene.time.finished(saved.step, t_saved):
             print(
                 f"pfemkit: the run in {args.out} has completed all {saved.step} steps: nothing to resume "
                 "(to extend it, raise time.steps and time.t_end together, keeping the step length)",

@@ -103,6 +103,12 @@ class RunOutput:
             self._summary()
         return self.state
 
+    def last_row(self) -> dict | None:
+        """The last recorded step's history row as a dict (``None`` before the first step)."""
+        if not len(self.history):
+            return None
+        return dict(zip(self.history.columns, self.history.rows[-1]))
+
     @property
     def converged(self) -> bool:
         """Whether the run completed every step."""
@@ -113,11 +119,11 @@ class RunOutput:
         """Seconds of this run so far, resumed parts included."""
         return self.earlier_wall + clock.perf_counter() - self._start
 
-    def write_frame(self, step: int, t: float, state: RunState, outcome, n_inserted: int) -> float:
-        """Write the VTK frame of ``step`` if it is an output step; return the seconds it took."""
+    def write_frame(self, step: int, t: float, state: RunState, outcome, n_inserted: int, *, last=False) -> float:
+        """Write the VTK frame of ``step`` if it is an output step or the ``last``; return the seconds it took."""
         start = clock.perf_counter()
         every, steps = self.scene.output.every, self.scene.time.steps
-        if self.series and (step % every == 0 or step == steps):
+        if self.series and (step % every == 0 or step == steps or last):
             self.series.write(step, t, state.particles, state.triangles, outcome, n_inserted)
         return clock.perf_counter() - start
 

@@ -16,6 +16,8 @@ Per step, each in its own module:
 8. record the step (history, VTK, checkpoint)                -- :class:`pfemkit.io.run.RunOutput`.
 
 A scene without ``[strategies]`` skips 1-3 and 7 and keeps its initial mesh.
+The steps are ``t_end / steps`` long, or with ``[time] control = "adaptive"``
+as long as :mod:`.step_control` makes them.
 """
 
 from __future__ import annotations
@@ -40,6 +42,7 @@ from .parts import Parts
 from .refine_step import coarsen, refine
 from .rescue import advance_or_rescue
 from .solve_step import solve_step
+from .step_control import expected_steps, step_end, step_start
 
 log = logging.getLogger(__name__)
 
@@ -74,15 +77,17 @@ def simulate(scene, out=None, *, overwrite: bool = False, resume: bool = False, 
     """
     scene = load_scene(scene)
     parts = Parts.of(scene)
-    steps = scene.time.steps
     solve = partial(solve_step, parts)
     with RunOutput(scene, out, overwrite=overwrite, resume=resume) as run:
         initial = parts.initial_particles()
         state = run.begin(RunState(initial, scene.domain.triangles, np.zeros((len(scene.domain.triangles), 3, 3))))
         log.info("strategies: %s", ", ".join(f"{k} = {v}" for k, v in scene.strategy_names.items()) or "none")
-        for step in range(run.first_step, steps + 1):
-            t0, t1 = scene.time.time_of(step - 1), scene.time.time_of(step)
-            step_start = clock.perf_counter()
+        step = run.first_step
+        last = run.last_row()  # the step length of an adaptive run follows from the last step's row
+        t0 = step_start(scene.time, step, last)
+        while not scene.time.finished(step - 1, t0):
+            t1 = step_end(scene.time, step, t0, last)
+            started = clock.perf_counter()
             particles = state.particles
             # the previous step's mesh at the particles' positions: the area this step starts from
             area_before = float(triangle_areas(particles.x, state.triangles).sum())
@@ -105,16 +110,19 @@ def simulate(scene, out=None, *, overwrite: bool = False, resume: bool = False, 
             # holes at the end of the step, in the mesh the VTK output shows
             holes = spurious_holes(moved.x, mesh.triangles, min_area=HOLE_MIN_AREA * parts.scale.h_mean**2).count
             state = RunState(refined, mesh.triangles, outcome.stress)
-            t_output = run.write_frame(step, t1, state, outcome, refinement.n_inserted)  # 8
+            t_output = run.write_frame(
+                step, t1, state, outcome, refinement.n_inserted, last=scene.time.finished(step, t1)
+            )  # 8
             times = {**mesh.times, **outcome.times, "refine": refinement.seconds, "output": t_output}
             row = history_row(
                 scene, step, t1, float(f"{t1 - t0:.12g}"), refined, mesh, outcome, cutbacks, quality,
                 refinement.n_inserted, refinement.n_relocated, times, holes=holes, area_before=area_before,
                 n_removed=n_removed,
             )  # fmt: skip
-            run.record(step, state, row, step_start)
+            run.record(step, state, row, started)
             if progress:
-                progress(step, steps, t1, row)
+                progress(step, expected_steps(scene.time, step, t1, row), t1, row)
+            step, t0, last = step + 1, t1, row
         else:
             run.finish()
     final = run.state

@@ -23,7 +23,7 @@ from ..fem import DEFAULT_FORMULATION
 from ..io.inputs import MAX_SCENE_BYTES, read_text
 from .domain import NAME, read_amplitude, read_boundary, read_domain, read_probe
 from .extends import resolve as resolve_extends
-from .model import Amplitude, OutputSpec, Scene, SolverOptions, TimeSpec
+from .model import Amplitude, OutputSpec, Scene, SolverOptions, StepControl, TimeSpec
 from .overrides import apply_overrides, set_keys
 from .pfem import read_strategies, read_tool
 from .reader import TableReader
@@ -156,8 +156,19 @@ def _time(reader):
         amplitude = read_amplitude(reader.raw("amplitude"), reader.key_path("amplitude"), t_end)
     else:
         amplitude = Amplitude((0.0, t_end), (0.0, 1.0))
+    control = StepControl(reader.string("control", choices=[c.value for c in StepControl], default="fixed"))
+    max_dt = easy = None
+    if control is StepControl.ADAPTIVE:
+        nominal = t_end / steps
+        # the default lets a step grow to four times the scene's, as far as docs/formulation.md measures
+        max_dt = reader.number("max_dt", ge=nominal, le=t_end, default=min(4.0 * nominal, t_end))
+        easy = reader.integer("easy_iterations", ge=1, le=100, default=4)
+    else:
+        for key in ("max_dt", "easy_iterations"):
+            if reader.has(key):
+                reader.fail_key(key, 'needs time.control = "adaptive" (it is "fixed")')
     reader.done()
-    return TimeSpec(steps, t_end, amplitude)
+    return TimeSpec(steps, t_end, amplitude, control, max_dt, easy or 4)
 
 
 def _output(reader):

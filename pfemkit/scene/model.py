@@ -1,6 +1,7 @@
 """The validated scene: immutable objects built by :func:`pfemkit.scene.load_scene`."""
 
 from dataclasses import dataclass, field
+from enum import Enum
 
 import numpy as np
 
@@ -104,13 +105,36 @@ class Domain:
         return float(np.linalg.norm(self.points.max(axis=0) - self.points.min(axis=0)))
 
 
+class StepControl(str, Enum):
+    """How the step length is chosen (``[time] control``)."""
+
+    FIXED = "fixed"
+    """Every step is ``t_end / steps`` long."""
+    ADAPTIVE = "adaptive"
+    """From ``t_end / steps``, longer after easy steps, up to ``max_dt`` (:mod:`pfemkit.loop.step_control`)."""
+
+
 @dataclass(frozen=True)
 class TimeSpec:
-    """Step count, end time and global load amplitude."""
+    """Step count, end time, global load amplitude and the step control.
+
+    With :attr:`StepControl.ADAPTIVE`, ``t_end / steps`` is the shortest
+    step and the first one, ``max_dt`` the longest, and a step of at most
+    ``easy_iterations`` Newton iterations lets the next one grow.
+    """
 
     steps: int
     t_end: float
     amplitude: Amplitude
+    control: StepControl = StepControl.FIXED
+    max_dt: float | None = None
+    easy_iterations: int = 4
+
+    def finished(self, step: int, t: float) -> bool:
+        """Whether the run is complete after ``step`` steps at time ``t``."""
+        if self.control is StepControl.FIXED:
+            return step >= self.steps
+        return t >= self.t_end * (1.0 - 1e-12)
 
     @property
     def dt(self):
