@@ -104,13 +104,13 @@ class _Indefinite:
 
 
 def test_a_correction_uphill_in_the_potential_is_replaced_by_the_shifted_one_that_descends():
-    from pfemkit.fem.newton import DESCENT_SHIFTS, _shifted_if_needed
+    from pfemkit.fem.shifted_correction import DESCENT_SHIFTS, shifted_correction
 
     K = sp.csr_matrix(np.diag([1.0, -0.5]))  # negative curvature along the second unknown
     R = np.array([0.1, 1.0])
     dz = -np.array([0.1 / 1.0, 1.0 / -0.5])
     assert dz @ R > 0.0  # the plain correction climbs: slope -R.K^-1.R = 1.99
-    shifted = _shifted_if_needed(_Indefinite(), np.zeros(2), K, R, dz, "superlu")
+    shifted = shifted_correction(_Indefinite(), np.zeros(2), K, R, dz, "superlu")
     # the median of |diag K| is 0.75; the shifts 1e-3 .. 1e-1 leave K indefinite, 1.0 makes it
     # diag(1.75, 0.25), whose correction descends
     assert DESCENT_SHIFTS[-1] == 1.0
@@ -119,16 +119,16 @@ def test_a_correction_uphill_in_the_potential_is_replaced_by_the_shifted_one_tha
 
 
 def test_a_descending_correction_that_keeps_the_elements_is_kept_and_one_that_inverts_them_is_shortened():
-    from pfemkit.fem.newton import _shifted_if_needed
+    from pfemkit.fem.shifted_correction import shifted_correction
 
     K = sp.csr_matrix(np.diag([4.0, 1e-4]))  # a stiff unknown and a nearly free one
     R = np.array([1.0, 1e-3])
     dz = -R / K.diagonal()  # (-0.25, -10): descends
-    assert _shifted_if_needed(_Indefinite(), np.zeros(2), K, R, dz, "superlu") is dz
+    assert shifted_correction(_Indefinite(), np.zeros(2), K, R, dz, "superlu") is dz
     # a move of the loose unknown beyond 1 inverts an element: the first shift of the median
     # diagonal (2.00005) that keeps it within, -1e-3 / (1e-4 + 2.00005e-3) = -0.476, is taken
     loose = _Indefinite(inverts=lambda z: abs(z[1]) > 1.0)
-    shifted = _shifted_if_needed(loose, np.zeros(2), K, R, dz, "superlu")
+    shifted = shifted_correction(loose, np.zeros(2), K, R, dz, "superlu")
     scale = np.median(K.diagonal())
     np.testing.assert_allclose(shifted, -R / (K.diagonal() + 1e-3 * scale), rtol=1e-12)
     assert abs(shifted[1]) < 1.0 and shifted[0] == pytest.approx(-0.25, rel=1e-3)

@@ -16,13 +16,13 @@ import logging
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
 
 from ..errors import InadmissibleState
 from ..timing import phase, probe_matrix
 from . import linear
 from .contact_direction import condensed_direction
 from .line_search import line_search, residual_norm
+from .shifted_correction import shifted_correction
 
 log = logging.getLogger(__name__)
 
@@ -38,11 +38,6 @@ PROGRESS_SPAN = 10
 # step's, and the plain correction with the energy line search takes fewer iterations on five of
 # the six paper scenes (mean 8.15 -> 7.25 a step with the retry's, docs/formulation.md)
 CONTACT_EXACT_FIRST = False
-# where the plain correction is not a descent direction of the potential, or its full step inverts
-# an element, the displacement block of the tangent is shifted by these multiples of the median of
-# its diagonal, in turn, until neither holds (Levenberg-Marquardt); each shift costs one more
-# factorisation (docs/formulation.md)
-DESCENT_SHIFTS = (1e-3, 1e-2, 1e-1, 1.0)
 
 
 @dataclass
@@ -141,7 +136,10 @@ def solve(problem, z0, options, *, classical=False):
 
     The first attempt at a step takes the plain correction ``K dz = -R``
     with the scene's line search, which tries the full step first
-    (:func:`pfemkit.fem.line_search.line_search`).
+    (:func:`pfemkit.fem.line_search.line_search`); with the energy search,
+    a correction that climbs the potential or whose full step inverts an
+    element is replaced by the correction of a shifted tangent
+    (:func:`pfemkit.fem.shifted_correction.shifted_correction`).
 
     ``classical``: the substep controller's second attempt. Its line search
     is the residual rule from the last accepted length alone, and each
@@ -205,8 +203,8 @@ def solve(problem, z0, options, *, classical=False):
         dz[free] = plain
         if not np.all(np.isfinite(dz)):
             return NewtonResult(z, ev, False, it, history, "singular tangent (NaN correction)")
-        if options.line_search == "energy" and not classical and DESCENT_SHIFTS:
-            dz = _shifted_if_needed(problem, z, K, R, dz, options.linear)
+        if options.line_search == "energy" and not classical:
+            dz = shifted_correction(problem, z, K, R, dz, options.linear)
         contact_exact = None if exact is plain else _full_step(problem, z, free, exact)
         if contact_exact is not None and contact_exact[3] < rnorm:
             log.debug("contact-exact step: |R| %.3e", contact_exact[3])
@@ -227,51 +225,6 @@ def solve(problem, z0, options, *, classical=False):
         if options.line_search in ("residual", "energy"):
             first = min(1.0, 4.0 * step)
     return NewtonResult(z, ev, False, limit, history, f"no convergence in {limit} iterations")
-
-
-def _slope(problem, dz, R):
-    """The potential's slope ``dz . R`` over the free displacement unknowns."""
-    free = problem.free
-    displacements = free[free < problem.n_u]
-    return float(dz[displacements] @ R[displacements])
-
-
-def _shifted_if_needed(problem, z, K, R, dz, linear_kind):
-    """``dz``, or the first shifted correction that descends and keeps every element, if ``dz`` does not.
-
-    A tangent that is not positive definite on the displacements (a sliver
-    element, or a particle hanging by one element, pressed by the tool) gives
-    a correction along which the potential rises, and a nearly singular one
-    a correction that throws a loose particle several spacings and inverts
-    its elements. The energy line search then falls back on the residual
-    rule, or halves the length until no element inverts; either way the
-    whole body advances a few hundredths of the correction an iteration
-    while one particle sets the length (docs/formulation.md). Shifting the
-    displacement block by ``lambda I``, with ``lambda`` a multiple
-    (:data:`DESCENT_SHIFTS`) of the median of its diagonal, damps the soft
-    modes far more than the stiff ones, and for ``lambda`` large enough the
-    correction descends. The pressure block is left alone: the shift then
-    makes the Schur complement on the displacements more definite. ``dz``
-    itself is returned when it is fine or no shift gives a better one.
-    """
-    inverts = getattr(problem, "inverts", lambda z: False)  # (a problem without elements inverts none)
-    if _slope(problem, dz, R) < 0.0 and not inverts(z + dz):
-        return dz
-    free = problem.free
-    on_u = (free < problem.n_u).astype(float)
-    scale = float(np.median(np.abs(K.diagonal()[on_u > 0])))
-    for shift in DESCENT_SHIFTS:
-        try:
-            with phase("linear_solve"):
-                shifted = linear.factorize((K + sp.diags(shift * scale * on_u)).tocsc(), linear_kind)(-R[free])
-        except RuntimeError:
-            continue
-        trial = np.zeros_like(dz)
-        trial[free] = shifted
-        if np.all(np.isfinite(trial)) and _slope(problem, trial, R) < 0.0 and not inverts(z + trial):
-            log.debug("correction with the tangent shifted by %.0e of its diagonal", shift)
-            return trial
-    return dz
 
 
 def _next_correction(history, last_du):
