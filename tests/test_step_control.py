@@ -21,6 +21,7 @@ def _row(dt, iterations, cutbacks=0, failed=0, time=0.1):
 def test_the_step_grows_after_easy_steps_shrinks_after_hard_ones_and_stays_within_its_bounds():
     t = load_scene(SMALL, ADAPTIVE).time
     assert (t.dt, t.max_dt, t.easy_iterations) == (0.01, 0.04, 4)
+    assert t.describe() == "adaptive steps of 0.01 to 0.04 up to t = 0.3 (at most 30)"  # what the CLI prints
     assert step_length(t, None) == 0.01  # the first step is the shortest
     assert step_length(t, _row(0.01, 4)) == pytest.approx(0.01 * GROWTH)  # easy: at most 4
     assert step_length(t, _row(0.02, 5)) == 0.02  # neither easy nor hard: kept
@@ -37,6 +38,7 @@ def test_the_step_grows_after_easy_steps_shrinks_after_hard_ones_and_stays_withi
 def test_a_fixed_scene_steps_as_before_and_refuses_the_adaptive_keys():
     t = load_scene(SMALL).time
     assert [step_end(t, k, None, None) for k in (1, 2, 30)] == [0.01, 0.02, 0.3]
+    assert t.describe() == "30 steps"
     with pytest.raises(SceneError, match=r"'time.max_dt': needs time.control = \"adaptive\""):
         load_scene(SMALL, ["time.max_dt=0.02"])
     with pytest.raises(SceneError, match=r"'time.max_dt': must be >= 0.01"):

@@ -39,7 +39,7 @@ def _run(args):
     try:
         print(
             f"pfemkit {__version__}: scene '{scene.name}', {len(scene.domain.points)} particles, "
-            f"{len(scene.domain.triangles)} elements, {scene.time.steps} steps -> {out}"
+            f"{len(scene.domain.triangles)} elements, {scene.time.describe()} -> {out}"
             + (" (resuming)" if args.resume else ""),
             file=sys.stderr,
         )
@@ -105,7 +105,7 @@ def _validate(args):
     print(
         f"scene '{scene.name}' is valid: {scene.material.name} material, {scene.formulation.name} formulation, "
         f"{len(scene.domain.points)} particles, {len(scene.domain.triangles)} elements, "
-        f"{len(scene.boundaries)} boundaries, {scene.time.steps} steps"
+        f"{len(scene.boundaries)} boundaries, {scene.time.describe()}"
     )
     if scene.strategy_names:
         print("strategies: " + ", ".join(f"{k} = {v}" for k, v in scene.strategy_names.items()))

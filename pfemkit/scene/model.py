@@ -130,6 +130,12 @@ class TimeSpec:
     max_dt: float | None = None
     easy_iterations: int = 4
 
+    def describe(self) -> str:
+        """The steps in words, for the command line: ``"145 steps"``, or the adaptive range."""
+        if self.control is StepControl.FIXED:
+            return f"{self.steps} steps"
+        return f"adaptive steps of {self.dt:.4g} to {self.max_dt:.4g} up to t = {self.t_end:.6g} (at most {self.steps})"
+
     def finished(self, step: int, t: float) -> bool:
         """Whether the run is complete after ``step`` steps at time ``t``."""
         if self.control is StepControl.FIXED:
