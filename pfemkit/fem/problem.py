@@ -5,6 +5,7 @@ import scipy.sparse as sp
 
 from ..timing import phase
 from .assembly import FreeBlock
+from .kinematics import det2
 from .loads import follower_pressure
 
 
@@ -78,8 +79,7 @@ class StepProblem:
         assembler = getattr(self.system, "assembler", None)
         if assembler is None:
             return False
-        f2 = assembler.deformation_gradient(z[: self.n_u])
-        return bool(np.any(f2[:, 0, 0] * f2[:, 1, 1] - f2[:, 0, 1] * f2[:, 1, 0] <= 0.0))
+        return bool(np.any(det2(assembler.deformation_gradient(z[: self.n_u])) <= 0.0))
 
     def residual(self, ev, z):
         """``f_int - f_ext`` at ``z``."""
