@@ -91,9 +91,10 @@ def simulate(scene, out=None, *, overwrite: bool = False, resume: bool = False, 
             particles = state.particles
             # the previous step's mesh at the particles' positions: the area this step starts from
             area_before = float(triangle_areas(particles.x, state.triangles).sum())
+            body = (particles.x, state.triangles)  # what a detector with keep_body keeps
             particles, n_removed = coarsen(parts, particles, state.triangles)
             try:
-                mesh = build_mesh(parts, particles)  # 1-3
+                mesh = build_mesh(parts, particles, body)  # 1-3
                 if mesh.points is not None:  # the bad-element rule moved material onto the tool
                     particles = particles.updated(x=mesh.points)
                 outcome, cutbacks, mesh = advance_or_rescue(solve, particles, mesh, t0, t1, scene.solver)  # 4-6

@@ -36,18 +36,19 @@ class RemeshResult:
     area_hanging: float = 0.0  # their area
 
 
-def build_mesh(parts: Parts, particles: Particles) -> RemeshResult:
+def build_mesh(parts: Parts, particles: Particles, body=None) -> RemeshResult:
     """The step's mesh over ``particles``: detect, remesh, drop bad elements and detached pieces.
 
     Without a boundary detector the initial mesh is kept (a plain
-    updated-Lagrangian run).
+    updated-Lagrangian run). ``body``: the previous step's mesh at the
+    particles' positions, ``(points, triangles)``, for a detector that keeps it.
     """
     if parts.boundary is None:
         return RemeshResult(parts.scene.domain.triangles)
     x = particles.x
     probe_points(x)
     t0 = clock.perf_counter()
-    triangles, t1 = detected_mesh(parts, x)
+    triangles, t1 = detected_mesh(parts, x, body)
     n_dropped, area_dropped, in_tool = 0, 0.0, 0.0
     area_meshed = float(triangle_areas(x, triangles).sum()) if len(triangles) else 0.0
     moved_x, n_moved = None, 0
@@ -73,9 +74,16 @@ def build_mesh(parts: Parts, particles: Particles) -> RemeshResult:
     )  # fmt: skip
 
 
-def detected_mesh(parts: Parts, x: np.ndarray) -> tuple[np.ndarray, float]:
-    """The scene's boundary detection and remesh of the points ``x``: ``(triangles, clock at the detection's end)``."""
-    shape = parts.boundary.detect(x, parts.scale)
+def detected_mesh(parts: Parts, x: np.ndarray, body=None) -> tuple[np.ndarray, float]:
+    """The scene's boundary detection and remesh of the points ``x``: ``(triangles, clock at the detection's end)``.
+
+    ``body`` (the previous step's mesh, ``(points, triangles)``) goes to a
+    detector with ``keep_body`` (:class:`~pfemkit.strategies.base.BoundaryDetector`).
+    """
+    if getattr(parts.boundary, "keep_body", False) is True:
+        shape = parts.boundary.detect(x, parts.scale, body=body)
+    else:
+        shape = parts.boundary.detect(x, parts.scale)
     detected = clock.perf_counter()
     triangles = np.asarray(parts.remesh.remesh(x, shape), dtype=np.int64).reshape(-1, 3)
     if len(triangles) and (triangles.min() < 0 or triangles.max() >= len(x)):

@@ -144,10 +144,11 @@ def _kept_closed(parts: Parts, particles: Particles, kept: Particles, triangles:
     allowed = OPEN_TOLERANCE * 2.0 * particles.reference_area
     keep = ~removed
     keep[risky] = True
-    base = _meshed_area(parts, particles.x[keep])
+    body = (particles.x, triangles)
+    base = _meshed_area(parts, particles.x[keep], body)
     trial = keep.copy()
     trial[risky] = False
-    if abs(_meshed_area(parts, particles.x[trial]) - base) <= allowed[risky].sum():
+    if abs(_meshed_area(parts, particles.x[trial], body) - base) <= allowed[risky].sum():
         return kept
     following, preceding = dict(outline.tolist()), {b: a for a, b in outline.tolist()}
     x = particles.x
@@ -155,11 +156,11 @@ def _kept_closed(parts: Parts, particles: Particles, kept: Particles, triangles:
     for r in risky:
         trial = keep.copy()
         trial[r] = False
-        area = _meshed_area(parts, x[trial])
+        area = _meshed_area(parts, x[trial], body)
         if abs(area - base) <= allowed[r]:
             keep, base = trial, area
             continue
-        moved = _area_given_back(parts, x, trial, (preceding.get(r), following.get(r)), base, area, allowed[r])
+        moved = _area_given_back(parts, x, trial, (preceding.get(r), following.get(r)), base, area, allowed[r], body)
         if moved is None:
             refused += 1
         else:
@@ -173,7 +174,7 @@ def _kept_closed(parts: Parts, particles: Particles, kept: Particles, triangles:
     return kept.without(~keep)
 
 
-def _area_given_back(parts, x, keep, neighbours, base, area, allowed):
+def _area_given_back(parts, x, keep, neighbours, base, area, allowed, body=None):
     """``(x, area)`` with the removed outline particle's two outline neighbours moved to restore ``base``.
 
     A removal on the outline takes the triangle it made with its neighbours
@@ -205,7 +206,7 @@ def _area_given_back(parts, x, keep, neighbours, base, area, allowed):
         y[[a, b]] += delta * normal
         if parts.tool is not None and np.any(parts.tool.contains(y[[a, b]])):
             return None
-        got = _meshed_area(parts, y[keep])
+        got = _meshed_area(parts, y[keep], body)
         if abs(got - base) <= allowed:
             return y, got
         gained = got - area
@@ -215,7 +216,7 @@ def _area_given_back(parts, x, keep, neighbours, base, area, allowed):
     return None
 
 
-def _meshed_area(parts: Parts, x: np.ndarray) -> float:
-    """The area of the scene's boundary detection and remesh of the points ``x``."""
-    triangles, _ = detected_mesh(parts, x)
+def _meshed_area(parts: Parts, x: np.ndarray, body=None) -> float:
+    """The area of the scene's boundary detection and remesh of the points ``x`` (``body``: the mesh they leave)."""
+    triangles, _ = detected_mesh(parts, x, body)
     return float(triangle_areas(x, triangles).sum()) if len(triangles) else 0.0

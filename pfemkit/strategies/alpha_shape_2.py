@@ -11,10 +11,11 @@ ones later dropped included, enter ``h_n``, as in the paper.
 
 import numpy as np
 
-from ..options import finite_number
+from ..options import boolean, finite_number
 from .base import BoundaryDetector, Shape
 from .cavities import enclosed_cavities
 from .delaunay import circumradii, delaunay, shortest_edges
+from .keep_body import with_body
 
 
 def distortion_indices(points, triangles):
@@ -38,17 +39,25 @@ class AlphaShape2(BoundaryDetector):
     ``fill_cavities`` (default 0, the paper's detection): keep the dropped
     elements of every cavity that kept elements enclose on all sides, when
     its area is at most ``fill_cavities`` times ``scale.h_mean`` squared
-    (:mod:`pfemkit.strategies.cavities`). An extension, not in the paper.
+    (:mod:`pfemkit.strategies.cavities`). ``keep_body`` (default false):
+    also keep the dropped elements that lie in the previous step's body
+    (:mod:`pfemkit.strategies.keep_body`). Both are extensions, not in the paper.
     """
 
-    def __init__(self, *, alpha=1.3, fill_cavities=0.0):
+    def __init__(self, *, alpha=1.3, fill_cavities=0.0, keep_body=False):
         self.alpha = finite_number("alpha", alpha, gt=0.0)
         self.fill_cavities = finite_number("fill_cavities", fill_cavities, ge=0.0)
+        self.keep_body = boolean("keep_body", keep_body)
 
-    def detect(self, points, scale):
-        """Shape of ``points``; ``scale.h_mean`` only sizes the cavities filled (the index is local)."""
+    def detect(self, points, scale, body=None):
+        """Shape of ``points``; ``scale.h_mean`` only sizes the cavities filled (the index is local).
+
+        ``body``: the previous step's mesh ``(points, triangles)``, read with ``keep_body``.
+        """
         tris = delaunay(points)
         keep = distortion_indices(points, tris) <= self.alpha
         if self.fill_cavities > 0.0:
             keep |= enclosed_cavities(points, tris, keep, max_area=self.fill_cavities * scale.h_mean**2)
+        if self.keep_body:
+            keep = with_body(points, tris, keep, body)
         return Shape(tris[keep])

@@ -120,7 +120,14 @@ class BoundaryDetector(ABC):
     the initial cloud's :class:`CloudScale`; it returns a :class:`Shape`.
     Particles outside every triangle of the shape are *free*: the driver
     counts them and keeps them. It must not modify ``points``.
+
+    A detector whose ``keep_body`` attribute is true is also given ``body``:
+    the previous step's mesh at the particles' current positions, a pair
+    ``(points, triangles)`` whose nodes may differ from ``points`` (``None``
+    in the first step). Others are called with the two arguments alone.
     """
+
+    keep_body = False
 
     @abstractmethod
     def detect(self, points: np.ndarray, scale: CloudScale) -> Shape:
