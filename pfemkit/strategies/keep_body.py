@@ -20,11 +20,42 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..mesh.quality import barycentric
 from ..mesh.topology import triangle_areas
 
 FLAT_SLIVER = 1e-3  # area / longest edge^2 below which a left-out element is never kept (height < 0.002 x length)
 NEAREST = 16  # elements, by centroid, searched for the one holding a point
+
+
+class _Locator:
+    """Finds the element of a mesh holding a point (:func:`containing_elements`), built once for many queries."""
+
+    def __init__(self, points, triangles):
+        from scipy.spatial import cKDTree
+
+        corners = np.asarray(points, dtype=float)[triangles]
+        self.origin = corners[:, 0]
+        e1, e2 = corners[:, 1] - self.origin, corners[:, 2] - self.origin
+        det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+        scale = np.divide(1.0, det, out=np.full(len(det), np.nan), where=det != 0)  # a degenerate element holds nothing
+        self.inverse = np.empty((len(det), 2, 2))
+        self.inverse[:, 0, 0], self.inverse[:, 0, 1] = e2[:, 1] * scale, -e2[:, 0] * scale
+        self.inverse[:, 1, 0], self.inverse[:, 1, 1] = -e1[:, 1] * scale, e1[:, 0] * scale
+        self.k = min(NEAREST, len(triangles))
+        self.tree = cKDTree(corners.mean(axis=1))
+
+    def __call__(self, queries):
+        queries = np.asarray(queries, dtype=float).reshape(-1, 2)
+        found = np.full(len(queries), -1, dtype=np.int64)
+        if len(queries) == 0:
+            return found
+        near = np.asarray(self.tree.query(queries, k=self.k)[1]).reshape(len(queries), self.k)
+        d = queries[:, None, :] - self.origin[near]
+        l12 = np.einsum("qkij,qkj->qki", self.inverse[near], d)
+        with np.errstate(invalid="ignore"):
+            inside = (l12[..., 0] >= -1e-12) & (l12[..., 1] >= -1e-12) & (l12.sum(axis=2) <= 1.0 + 1e-12)
+        hit = inside.any(axis=1)
+        found[hit] = near[hit, np.argmax(inside[hit], axis=1)]
+        return found
 
 
 def containing_elements(points, triangles, queries):
@@ -34,21 +65,9 @@ def containing_elements(points, triangles, queries):
     nearest the query (a point of a long sliver can be missed, and then
     counts as outside: the body is never grown by a wrong answer).
     """
-    from scipy.spatial import cKDTree
-
-    queries = np.asarray(queries, dtype=float).reshape(-1, 2)
-    found = np.full(len(queries), -1, dtype=np.int64)
-    if len(queries) == 0 or len(triangles) == 0:
-        return found
-    corners = points[triangles]
-    k = min(NEAREST, len(triangles))
-    _, near = cKDTree(corners.mean(axis=1)).query(queries, k=k)
-    near = np.asarray(near).reshape(len(queries), k)
-    w = barycentric(corners[near.ravel()], np.repeat(queries, k, axis=0)).reshape(len(queries), k, 3)
-    inside = np.all(w >= -1e-12, axis=2)
-    hit = inside.any(axis=1)
-    found[hit] = near[hit, np.argmax(inside[hit], axis=1)]
-    return found
+    if len(triangles) == 0:
+        return np.full(len(np.asarray(queries).reshape(-1, 2)), -1, dtype=np.int64)
+    return _Locator(points, triangles)(queries)
 
 
 def kept_in_body(points, candidates, body_points, body_triangles):
@@ -66,9 +85,10 @@ def kept_in_body(points, candidates, body_points, body_triangles):
     corners = points[candidates]
     longest = np.linalg.norm(corners[:, [1, 2, 0]] - corners, axis=2).max(axis=1)
     inside = triangle_areas(points, candidates) > FLAT_SLIVER * longest**2
+    locate = _Locator(body_points, body_triangles)
     probes = [corners.mean(axis=1)] + [0.5 * (corners[:, k] + corners[:, (k + 1) % 3]) for k in range(3)]
     for probe in probes:
-        inside[inside] = containing_elements(body_points, body_triangles, probe[inside]) >= 0
+        inside[inside] = locate(probe[inside]) >= 0
     return inside
 
 
