@@ -20,7 +20,11 @@ def _grid(nx, ny, stretch_from=None, stretch=0.0):
     pts = np.column_stack([x.ravel(), y.ravel()])
     if stretch_from is not None:
         pts[pts[:, 0] >= stretch_from, 0] += stretch
-    cells = [(j * nx + i, j * nx + i + 1, (j + 1) * nx + i + 1, (j + 1) * nx + i) for j in range(ny - 1) for i in range(nx - 1)]
+    cells = [
+        (j * nx + i, j * nx + i + 1, (j + 1) * nx + i + 1, (j + 1) * nx + i)
+        for j in range(ny - 1)
+        for i in range(nx - 1)
+    ]
     tris = np.array([t for a, b, c, d in cells for t in ((a, b, c), (a, c, d))])
     return pts, tris
 
