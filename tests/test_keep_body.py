@@ -106,3 +106,16 @@ def test_the_loop_gives_the_body_only_to_a_detector_that_keeps_it(keeps):
     body = (x, np.array([[0, 1, 2]]))
     detected_mesh(parts, x, body)
     assert detector.calls == ([{"body": body}] if keeps else [{}])
+
+
+def test_an_element_of_the_body_itself_is_recognised_in_a_renumbered_cloud():
+    pts, body = _grid(4, 3)
+    order = np.random.default_rng(3).permutation(len(pts))
+    cloud = pts[order]  # the same particles, numbered differently
+    back = np.argsort(order)
+    same_nodes = back[body[:5]]
+    moved = back[np.array([[0, 1, 4], [1, 2, 5]])]  # the other diagonals: in the body, not its elements
+    assert kept_in_body(cloud, same_nodes, pts, body).all()
+    assert bool(kept_in_body(cloud, moved, pts, body).all())  # still in the body, found by the point test
+    shifted = cloud + [0.0, 10.0]
+    assert not kept_in_body(shifted, same_nodes, pts, body).any()

@@ -85,11 +85,33 @@ def kept_in_body(points, candidates, body_points, body_triangles):
     corners = points[candidates]
     longest = np.linalg.norm(corners[:, [1, 2, 0]] - corners, axis=2).max(axis=1)
     inside = triangle_areas(points, candidates) > FLAT_SLIVER * longest**2
+    same = _body_elements(points, candidates, body_points, body_triangles) & inside
+    inside &= ~same  # an element of the body itself needs no test (most of them: a remesh changes few)
     locate = _Locator(body_points, body_triangles)
     probes = [corners.mean(axis=1)] + [0.5 * (corners[:, k] + corners[:, (k + 1) % 3]) for k in range(3)]
     for probe in probes:
         inside[inside] = locate(probe[inside]) >= 0
-    return inside
+    return inside | same
+
+
+def _body_elements(points, candidates, body_points, body_triangles):
+    """Which ``candidates`` are elements of the body: the same three nodes (at the same positions)."""
+    from scipy.spatial import cKDTree
+
+    distance, node = cKDTree(body_points).query(points)
+    node = np.where(distance == 0.0, node, -1)
+    mapped = node[candidates]
+    whole = np.all(mapped >= 0, axis=1)
+    n = len(body_points)
+    same = np.zeros(len(candidates), dtype=bool)
+    same[whole] = np.isin(_keys(mapped[whole], n), _keys(body_triangles, n))
+    return same
+
+
+def _keys(triangles, n):
+    """One integer per triangle of ``n`` nodes, the same for its three nodes in any order."""
+    t = np.sort(np.asarray(triangles, dtype=np.int64).reshape(-1, 3), axis=1)
+    return (t[:, 0] * n + t[:, 1]) * n + t[:, 2]
 
 
 def with_body(points, triangles, keep, body):
