@@ -49,7 +49,7 @@ def test_a_stretched_band_cracks_alpha2_and_keep_body_closes_it():
     kept = AlphaShape2(alpha=1.3, keep_body=True).detect(pts, scale, body=(pts, body))
     assert triangle_areas(pts, kept.triangles).sum() == pytest.approx(body_area, rel=1e-12)
     assert len(boundary_edges(kept.triangles)) == len(boundary_edges(body))  # one outline, no crack
-    # without a body (the first step) keep_body is the paper's detection
+    # called without a body, keep_body is the paper's detection
     alone = AlphaShape2(alpha=1.3, keep_body=True).detect(pts, scale)
     assert np.array_equal(alone.triangles, paper.triangles)
 

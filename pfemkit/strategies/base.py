@@ -123,8 +123,9 @@ class BoundaryDetector(ABC):
 
     A detector whose ``keep_body`` attribute is true is also given ``body``:
     the previous step's mesh at the particles' current positions, a pair
-    ``(points, triangles)`` whose nodes may differ from ``points`` (``None``
-    in the first step). Others are called with the two arguments alone.
+    ``(points, triangles)`` whose nodes may differ from ``points`` (in the
+    first step the scene's initial mesh). Others are called with the two
+    arguments alone.
     """
 
     keep_body = False

@@ -118,7 +118,7 @@ def with_body(points, triangles, keep, body):
     """``keep`` (a detection's choice among the Delaunay ``triangles``) with the left-out ones in ``body`` added.
 
     ``body`` is the previous step's mesh ``(points, triangles)``, or ``None``
-    (the first step, or a detector without ``keep_body``): ``keep`` as it is.
+    (a detection called without one): ``keep`` as it is.
     """
     if body is None:
         return keep
