@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..mesh.quality import barycentric
 from ..mesh.topology import triangle_areas
 
 FLAT_SLIVER = 1e-3  # area / longest edge^2 below which a left-out element is never kept (height < 0.002 x length)
@@ -32,16 +33,9 @@ class _Locator:
     def __init__(self, points, triangles):
         from scipy.spatial import cKDTree
 
-        corners = np.asarray(points, dtype=float)[triangles]
-        self.origin = corners[:, 0]
-        e1, e2 = corners[:, 1] - self.origin, corners[:, 2] - self.origin
-        det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
-        scale = np.divide(1.0, det, out=np.full(len(det), np.nan), where=det != 0)  # a degenerate element holds nothing
-        self.inverse = np.empty((len(det), 2, 2))
-        self.inverse[:, 0, 0], self.inverse[:, 0, 1] = e2[:, 1] * scale, -e2[:, 0] * scale
-        self.inverse[:, 1, 0], self.inverse[:, 1, 1] = -e1[:, 1] * scale, e1[:, 0] * scale
+        self.corners = np.asarray(points, dtype=float)[triangles]
         self.k = min(NEAREST, len(triangles))
-        self.tree = cKDTree(corners.mean(axis=1))
+        self.tree = cKDTree(self.corners.mean(axis=1))
 
     def __call__(self, queries):
         queries = np.asarray(queries, dtype=float).reshape(-1, 2)
@@ -49,10 +43,9 @@ class _Locator:
         if len(queries) == 0:
             return found
         near = np.asarray(self.tree.query(queries, k=self.k)[1]).reshape(len(queries), self.k)
-        d = queries[:, None, :] - self.origin[near]
-        l12 = np.einsum("qkij,qkj->qki", self.inverse[near], d)
-        with np.errstate(invalid="ignore"):
-            inside = (l12[..., 0] >= -1e-12) & (l12[..., 1] >= -1e-12) & (l12.sum(axis=2) <= 1.0 + 1e-12)
+        w = barycentric(self.corners[near.ravel()], np.repeat(queries, self.k, axis=0)).reshape(len(queries), self.k, 3)
+        with np.errstate(invalid="ignore"):  # a degenerate element has nan weights and holds nothing
+            inside = np.all(w >= -1e-12, axis=2)
         hit = inside.any(axis=1)
         found[hit] = near[hit, np.argmax(inside[hit], axis=1)]
         return found
