@@ -162,13 +162,13 @@ def _time(reader):
         nominal = t_end / steps
         # the default lets a step grow to four times the scene's, as far as docs/formulation.md measures
         max_dt = reader.number("max_dt", ge=nominal, le=t_end, default=min(4.0 * nominal, t_end))
-        easy = reader.integer("easy_iterations", ge=1, le=100, default=4)
+        easy = reader.integer("easy_iterations", ge=1, le=100, default=TimeSpec.easy_iterations)
     else:
         for key in ("max_dt", "easy_iterations"):
             if reader.has(key):
                 reader.fail_key(key, 'needs time.control = "adaptive" (it is "fixed")')
     reader.done()
-    return TimeSpec(steps, t_end, amplitude, control, max_dt, easy or 4)
+    return TimeSpec(steps, t_end, amplitude, control, max_dt, TimeSpec.easy_iterations if easy is None else easy)
 
 
 def _output(reader):
