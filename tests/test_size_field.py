@@ -95,6 +95,7 @@ def test_options_are_checked():
         ({}, "give exactly one of edge_size (mm) and edge_fraction (of the element size)"),
         ({"edge_size": 0.01, "bulk": "no"}, "bulk must be true or false, got 'no'"),
         ({"edge_size": 0.01, "coarsen_beyond": 1}, "coarsen_beyond must be true or false, got 1"),
+        ({"edge_size": 0.01, "rake_length": -0.1}, "rake_length must be >= 0, got -0.1"),
     ],
 )
 def test_each_bad_option_is_named_with_its_value(options, message):
@@ -110,7 +111,7 @@ def test_the_options_bounds_and_defaults():
     defaults = vars(SizeFieldInsertion(edge_size=0.01))
     assert defaults == {"mu": 1.03, "min_distance": 0.4, "max_particles": None, "at_tool": False,
                         "tool_min_distance": 0.25, "edge_size": 0.01, "edge_fraction": None, "grading": 0.5,
-                        "coarsen_below": 0.5, "bulk": True, "coarsen_beyond": False}  # fmt: skip
+                        "coarsen_below": 0.5, "bulk": True, "coarsen_beyond": False, "rake_length": 0.0}  # fmt: skip
     # the paper's options reach the insertion it extends
     given = {"mu": 1.2, "min_distance": 0.3, "max_particles": 900, "at_tool": True, "tool_min_distance": 0.1}
     assert vars(SizeFieldInsertion(edge_size=0.01, **given)).items() >= given.items()
@@ -126,6 +127,49 @@ def test_without_a_rounded_edge_the_distance_is_to_the_tool_s_lowest_point():
     low = sharp.lowest_point
     expected = [np.hypot(x - low[0], y - low[1]) for x, y in points]
     np.testing.assert_allclose(SizeFieldInsertion(edge_size=0.01).edge_distance(points, sharp), expected, rtol=1e-14)
+
+
+def test_with_rake_length_the_distance_is_also_to_the_rake_face_up_to_that_length():
+    """Points beside the rake face, 0.02 mm off it into the chip: their distance is 0.02 up to
+    ``rake_length`` along the face, then the distance to the band's end; the edge's circle still counts."""
+    _, base, up = TOOL.rake_face
+    out = np.array([-up[1], up[0]])  # the face's normal pointing away from the tool (towards the chip)
+    assert TOOL.closest((base + 0.3 * up + 0.02 * out)[None]).signed_distance[0] == pytest.approx(0.02, rel=1e-9)
+    along = np.array([0.1, 0.3, 0.4, 0.55])
+    points = base + along[:, None] * up + 0.02 * out
+    edge_only = SizeFieldInsertion(edge_size=0.0125).edge_distance(points, TOOL)
+    banded = SizeFieldInsertion(edge_size=0.0125, rake_length=0.3).edge_distance(points, TOOL)
+    centre, radius = TOOL.edge_arc[0], TOOL.edge_arc[1]
+    np.testing.assert_allclose(edge_only, np.linalg.norm(points - centre, axis=1) - radius, rtol=1e-12)
+    expected = np.minimum(edge_only, [0.02, 0.02, np.hypot(0.1, 0.02), np.hypot(0.25, 0.02)])
+    np.testing.assert_allclose(banded, expected, rtol=1e-12)
+    assert banded[1] < 0.1 * edge_only[1]  # 0.3 mm up the face the edge alone is far
+    refiner = SizeFieldInsertion(edge_size=0.0125, grading=0.5, rake_length=0.3)
+    size = refiner.size_at(points, np.full(4, 0.0887), TOOL)
+    np.testing.assert_allclose(size, np.minimum(0.0887, 0.0125 + 0.5 * expected), rtol=1e-12)
+
+
+def test_rake_length_with_a_polygon_tool_is_refused_by_the_scene():
+    import pfemkit
+    from pfemkit.errors import SceneError
+
+    scene = {
+        "name": "band",
+        "material": {"model": "neo-hookean", "E": 1000.0, "nu": 0.3},
+        "domain": {"rectangle": {"origin": [0.0, 0.0], "size": [2.0, 1.0]}, "divisions": [20, 10]},
+        "boundary": [{"name": "base", "select": {"y": 0.0}, "displacement": [0.01, 0.0]}],
+        "tool": {"polygon": [[2.1, 0.8], [2.6, 0.8], [2.6, 1.5], [2.1, 1.5]]},
+        "strategies": {
+            "boundary": "alpha-1",
+            "refine": {"kind": "size-field", "edge_size": 0.02, "rake_length": 0.5},
+        },
+    }
+    with pytest.raises(
+        SceneError, match=r"^scene key 'strategies\.refine': rake_length = 0\.5 needs a tool with a rake face"
+    ):
+        pfemkit.load_scene(scene)
+    scene["strategies"]["refine"]["rake_length"] = 0.0
+    assert pfemkit.load_scene(scene).strategies["refine"].options["rake_length"] == 0.0
 
 
 def crowded():

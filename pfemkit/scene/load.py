@@ -108,7 +108,7 @@ def _build(data, base_dir):
     output = _output(root.table("output", default={}))
     solver = _solver(root.table("solver", default={}))
     tool = read_tool(root.table("tool"), domain) if root.has("tool") else None
-    strategies = read_strategies(root.table("strategies", default={}), tool is not None)
+    strategies = read_strategies(root.table("strategies", default={}), tool)
     thermal = read_thermal(root.table("thermal"), boundaries) if root.has("thermal") else None
     if solver.line_search == "auto":
         # contact needs a line search (an active-set change can throw the full step far off), and the

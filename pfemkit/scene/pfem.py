@@ -12,8 +12,13 @@ DEFAULT_REMESHER = "delaunay"
 DEFAULT_CONTACT = "node-to-surface"
 
 
-def read_strategies(reader, has_tool):
-    """``{key: PartSpec}`` of the ``[strategies]`` table, defaults filled in, each validated by building it."""
+def read_strategies(reader, tool):
+    """``{key: PartSpec}`` of the ``[strategies]`` table, defaults filled in, each validated by building it.
+
+    A strategy with a ``check_tool(tool)`` method is also checked against the scene's ``tool``
+    (``None`` without one): a ``ValueError`` it raises names the strategy's key.
+    """
+    has_tool = tool is not None
     given = {key: reader.raw(key) for key in STRATEGY_KEYS if reader.has(key)}
     reader.done()
     if "contact" in given and not has_tool:
@@ -30,7 +35,13 @@ def read_strategies(reader, has_tool):
     for key in STRATEGY_KEYS:
         if key in given:
             specs[key] = plugins.spec(key, given[key], reader.key_path(key))
-            plugins.build(specs[key])  # the constructor validates the options: refuse the scene now
+            built = plugins.build(specs[key])  # the constructor validates the options: refuse the scene now
+            check = getattr(built, "check_tool", None)
+            if callable(check):
+                try:
+                    check(tool)
+                except ValueError as exc:
+                    reader.fail_key(key, str(exc))
     return specs
 
 

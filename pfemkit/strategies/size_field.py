@@ -11,7 +11,10 @@ that and the area a size field asks for at the element's centroid,
 ``sqrt(2 A_ref)``, so that a spacing study refines the edge with the cloud),
 
 with ``d`` the distance to the tool's cutting edge (to the edge's circle,
-``|x - c| - r``, or to the tool's lowest point without a rounded edge):
+``|x - c| - r``, or to the tool's lowest point without a rounded edge), or
+with ``rake_length > 0`` the smaller of that and the distance to the rake
+face from the edge up to ``rake_length`` mm along it (the secondary shear
+zone, where the chip slides along the tool):
 elements at the edge are split until they are ``edge_size`` across (the
 leg of the right triangle of that area, as ``h = sqrt(2 A_ref)`` in
 :mod:`.gauss_point`), and the field grows to the cloud's own size
@@ -56,6 +59,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import PfemkitError
 from ..mesh.topology import edge_keys
 from ..options import boolean, finite_number
 from .gauss_point import GaussPointInsertion
@@ -75,12 +79,14 @@ class SizeFieldInsertion(GaussPointInsertion):
     true: the paper's insertion also where the field asks for nothing finer
     than the cloud; false: nothing is inserted there, ``at_tool`` points
     included); ``coarsen_beyond`` (default false: also remove every inserted
-    particle beyond the field's reach).
+    particle beyond the field's reach); ``rake_length`` (mm, >= 0, default 0:
+    the field is fine along the rake face up to this distance from the edge
+    too; it needs a tool with a rake face, not a polygon).
     """
 
     def __init__(
         self, *, edge_size=None, edge_fraction=None, grading=0.5, mu=1.03, min_distance=0.4, max_particles=None,
-        at_tool=False, tool_min_distance=0.25, coarsen_below=0.5, bulk=True, coarsen_beyond=False,
+        at_tool=False, tool_min_distance=0.25, coarsen_below=0.5, bulk=True, coarsen_beyond=False, rake_length=0.0,
     ):  # fmt: skip
         super().__init__(
             mu=mu, min_distance=min_distance, max_particles=max_particles, at_tool=at_tool,
@@ -98,14 +104,34 @@ class SizeFieldInsertion(GaussPointInsertion):
             raise ValueError(f"coarsen_below must be in [0, 1) (0: never coarsen), got {coarsen_below!r}")
         self.bulk = boolean("bulk", bulk)
         self.coarsen_beyond = boolean("coarsen_beyond", coarsen_beyond)
+        self.rake_length = finite_number("rake_length", rake_length, ge=0.0)
 
     def edge_distance(self, points, tool):
-        """Distance of ``points (n, 2)`` from the cutting edge: to its circle, or to the tool's lowest point."""
+        """Distance ``d`` of ``points (n, 2)`` from the cutting edge (its circle, or the tool's lowest point),
+        and with ``rake_length`` from the rake face's first ``rake_length`` mm too."""
         points = np.asarray(points, dtype=float)
         if tool.edge_arc is not None:
             centre, radius = tool.edge_arc[0], tool.edge_arc[1]
-            return np.maximum(np.linalg.norm(points - centre, axis=1) - radius, 0.0)
-        return np.linalg.norm(points - tool.lowest_point, axis=1)
+            distance = np.maximum(np.linalg.norm(points - centre, axis=1) - radius, 0.0)
+        else:
+            distance = np.linalg.norm(points - tool.lowest_point, axis=1)
+        if self.rake_length > 0.0:
+            try:
+                self.check_tool(tool)
+            except ValueError as exc:
+                raise PfemkitError(f"size-field: {exc}") from None
+            _, base, up = tool.rake_face
+            along = np.clip((points - base) @ up, 0.0, self.rake_length)
+            distance = np.minimum(distance, np.linalg.norm(points - (base + along[:, None] * up), axis=1))
+        return distance
+
+    def check_tool(self, tool):
+        """Refuse, with a ``ValueError``, a ``rake_length`` without a rake face (a polygon tool; the scene calls this)."""
+        if self.rake_length > 0.0 and tool is not None and tool.rake_angle is None:
+            raise ValueError(
+                f"rake_length = {self.rake_length:g} needs a tool with a rake face "
+                "(rake_angle, clearance_angle, edge_radius); a polygon tool has none"
+            )
 
     def _at_edge(self, own_size):
         """The size the field asks for at the edge: ``edge_size``, or ``edge_fraction`` of ``own_size``."""
