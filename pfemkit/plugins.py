@@ -170,10 +170,7 @@ def build(part: PartSpec) -> Any:
         missing = _MISSING.search(str(exc)) if isinstance(exc, TypeError) else None
         if missing:
             raise SceneError(f"{part.path}.{missing.group(1)}", "is required") from None
-        # constructors name the option first ("alpha must be ..."): point at its key
-        option = next((k for k in sorted(accepted, key=len, reverse=True) if str(exc).startswith(f"{k} ")), None)
-        where = f"{part.path}.{option}" if option else part.path
-        raise SceneError(where, f"{registry.kind} {part.name!r}: {exc}") from None
+        raise SceneError(_option_path(part, accepted, exc), f"{registry.kind} {part.name!r}: {exc}") from None
     except Exception as exc:  # a plugin's own failure: name it, never a traceback of the host
         raise PluginError(
             f"{registry.kind} {part.name!r} from distribution {part.distribution!r} failed to build: "
@@ -186,3 +183,30 @@ def build(part: PartSpec) -> Any:
             f"without {', '.join(lacking)}"
         )
     return built
+
+
+def check_tool(part: PartSpec, built: Any, tool: Any) -> None:
+    """Let a built part that has ``check_tool(tool)`` refuse the scene's ``tool`` (``None`` without one).
+
+    A ``ValueError`` it raises is a :class:`SceneError` at the option it names, as in :func:`build`;
+    any other failure is the plugin's own (:class:`PluginError`).
+    """
+    check = getattr(built, "check_tool", None)
+    if not callable(check):
+        return
+    kind = REGISTRIES[part.kind].kind
+    try:
+        check(tool)
+    except ValueError as exc:
+        raise SceneError(_option_path(part, set(part.options), exc), f"{kind} {part.name!r}: {exc}") from None
+    except Exception as exc:
+        raise PluginError(
+            f"{kind} {part.name!r} from distribution {part.distribution!r} failed its tool check: "
+            f"{type(exc).__name__}: {exc}"
+        ) from None
+
+
+def _option_path(part: PartSpec, options, exc: Exception) -> str:
+    """The key path of the option a message names first ("alpha must be ..."), or the part's own."""
+    option = next((k for k in sorted(options, key=len, reverse=True) if str(exc).startswith(f"{k} ")), None)
+    return f"{part.path}.{option}" if option else part.path

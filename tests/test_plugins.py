@@ -186,3 +186,31 @@ def test_a_plugin_whose_constructor_fails_is_named_not_a_traceback():
     register("refine", "exploding", Exploding)
     with pytest.raises(PluginError, match="refiner 'exploding' .* failed to build: RuntimeError: no licence"):
         build(PartSpec("refine", "exploding", {}, "strategies.refine", "<runtime>"))
+
+
+def test_a_part_s_tool_check_refuses_the_scene_at_the_option_it_names_and_a_broken_one_is_the_plugin_s():
+    from pfemkit.errors import SceneError
+    from pfemkit.plugins import PartSpec, check_tool, register
+    from pfemkit.strategies import Refiner
+
+    class Picky(Refiner):
+        def __init__(self, *, width=1.0):
+            self.width = width
+
+        def check_tool(self, tool):
+            if tool is None:
+                raise ValueError(f"width = {self.width:g} needs a tool")
+            raise KeyError("broken")
+
+        def refine(self, particles, mesh):
+            return particles
+
+    register("refine", "picky", Picky)
+    part = PartSpec("refine", "picky", {"width": 2.0}, "strategies.refine", "<runtime>")
+    with pytest.raises(SceneError, match=r"^scene key 'strategies\.refine\.width': refiner 'picky': width = 2 needs"):
+        check_tool(part, Picky(width=2.0), None)
+    with pytest.raises(
+        PluginError, match="refiner 'picky' from distribution '<runtime>' failed its tool check: KeyError"
+    ):
+        check_tool(part, Picky(width=2.0), object())
+    check_tool(part, object(), None)  # a part without the method is not asked

@@ -165,7 +165,8 @@ def test_rake_length_with_a_polygon_tool_is_refused_by_the_scene():
         },
     }
     with pytest.raises(
-        SceneError, match=r"^scene key 'strategies\.refine': rake_length = 0\.5 needs a tool with a rake face"
+        SceneError,
+        match=r"^scene key 'strategies\.refine\.rake_length': refiner 'size-field': rake_length = 0\.5 needs a tool",
     ):
         pfemkit.load_scene(scene)
     scene["strategies"]["refine"]["rake_length"] = 0.0

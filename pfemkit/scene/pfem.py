@@ -16,7 +16,7 @@ def read_strategies(reader, tool):
     """``{key: PartSpec}`` of the ``[strategies]`` table, defaults filled in, each validated by building it.
 
     A strategy with a ``check_tool(tool)`` method is also checked against the scene's ``tool``
-    (``None`` without one): a ``ValueError`` it raises names the strategy's key.
+    (``None`` without one, :func:`pfemkit.plugins.check_tool`).
     """
     has_tool = tool is not None
     given = {key: reader.raw(key) for key in STRATEGY_KEYS if reader.has(key)}
@@ -36,12 +36,7 @@ def read_strategies(reader, tool):
         if key in given:
             specs[key] = plugins.spec(key, given[key], reader.key_path(key))
             built = plugins.build(specs[key])  # the constructor validates the options: refuse the scene now
-            check = getattr(built, "check_tool", None)
-            if callable(check):
-                try:
-                    check(tool)
-                except ValueError as exc:
-                    reader.fail_key(key, str(exc))
+            plugins.check_tool(specs[key], built, tool)
     return specs
 
 
