@@ -137,3 +137,31 @@ def test_where_the_depth_of_cut_converges_too_the_reference_is_the_force_per_dep
     # runs of different scene depths have no one depth to scale to: the finest run is the reference
     rows[0]["nominal_depth"] = 0.3
     assert add_errors(rows)["force_reference"] == "finest run"
+
+
+def test_a_family_that_cuts_depths_of_its_own_is_judged_by_its_force_per_depth_even_where_f_c_looks_converged():
+    """k(h) = 900 (1 + 2 h) falls at order 1 while each cloud cuts d(h) = 0.45 (1 - h^0.8): F_c = k d then
+    has an order of 1.06 and a GCI of 0.006 % about 401.2 N/mm, 0.9 % off the 405 it tends to, the two errors
+    cancelling. The depths differ by more than 1 %, so the reference is k's extrapolation times the scene's
+    depth, 405 N/mm, not F_c's."""
+    from pfemkit.studies.reference import add_errors, convergence
+
+    h = [0.2, 0.1, 0.05, 0.025]
+    rows = []
+    for v in h:
+        k, depth = 900.0 * (1.0 + 2.0 * v), 0.45 * (1.0 - v**0.8)
+        rows.append({"variant": "adaptive", "value": v, "converged": True, "cutting_force": k * depth,
+                     "thrust_force": -30.0, "chip_thickness": float("nan"), "shear_angle": 25.0, "cut_depth": depth,
+                     "specific_cutting_force": k, "nominal_depth": 0.45, "sigma_xx": [1.0]})  # fmt: skip
+    grids = convergence(rows)
+    force, specific = grids["adaptive"]["cutting_force"], grids["adaptive"]["specific_cutting_force"]
+    assert force.plausible and force.order == pytest.approx(1.061, abs=1e-3)
+    assert force.gci_fine < 0.01 and force.extrapolated == pytest.approx(401.24, abs=0.01)  # confident, and off
+    assert specific.order == pytest.approx(1.0, rel=1e-9) and specific.extrapolated == pytest.approx(900.0, rel=1e-12)
+    ref = add_errors(rows, grids)
+    assert ref["force_reference"] == "extrapolated per depth of cut"
+    assert ref["cutting_force"] == pytest.approx(405.0, rel=1e-12)
+    # the same forces from one depth: F_c's own extrapolation is the reference
+    for r in rows:
+        r["cut_depth"] = 0.45
+    assert add_errors(rows, grids)["force_reference"] == "extrapolated"

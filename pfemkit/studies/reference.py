@@ -37,8 +37,10 @@ def add_errors(rows, grids=None):
     if not ok:
         return None
     grids = convergence(rows) if grids is None else grids
+    # a family that cut depths of its own per resolution is judged by its force per depth where that converges
+    per_depth = {v for v in grids if _depths_spread(ok, v) and _specific_reference(ok, {v: grids[v]})}
     monotone = [(g["cutting_force"].gci_fine, v) for v, g in grids.items()
-                if "cutting_force" in g and g["cutting_force"].plausible]  # fmt: skip
+                if "cutting_force" in g and g["cutting_force"].plausible and v not in per_depth]  # fmt: skip
     variant = min(monotone)[1] if monotone else None
     specific = None if monotone else _specific_reference(ok, grids)
     pool = [r for r in ok if r["variant"] == (variant or (specific or {}).get("variant") or "pfem")] or ok
@@ -63,15 +65,31 @@ def add_errors(rows, grids=None):
     return ref
 
 
+def _depths_spread(ok, variant) -> bool:
+    """Whether ``variant``'s finished runs cut depths that differ by more than :data:`CUT_DEPTH_SPREAD`."""
+    return _spread([r.get("cut_depth", np.nan) for r in ok if r["variant"] == variant])
+
+
+def _spread(depths) -> bool:
+    finite = [d for d in depths if np.isfinite(d)]
+    return len(finite) >= 2 and max(finite) - min(finite) > CUT_DEPTH_SPREAD * max(finite)
+
+
 def _specific_reference(ok, grids):
     """The force at the scene's depth of cut from the extrapolated ``F_c / cut depth``, or ``None``.
 
-    Used when no variant's ``F_c`` has a plausible order. With separation at
+    Used for a variant whose runs cut depths that differ by more than
+    :data:`CUT_DEPTH_SPREAD`, and when no variant's ``F_c`` has a plausible
+    order. With separation at
     the edge each resolution cuts a depth of its own (:func:`unequal_cut_depths`),
     and ``F_c`` mixes two errors, the force per depth and the depth; when they
     partly cancel its observed order is meaningless. The force per depth
     (the specific cutting force) can then still converge at a plausible order,
     and its extrapolation times the scene's depth is the force the scene asks for.
+    Where the depth itself converges with the spacing, ``F_c`` may show a
+    plausible order that is only the two errors cancelling: the 8 mm study of
+    docs/convergence.md gives ``F_c`` an order of 2.1 and a GCI of 0.8 % while
+    its force per depth converges at order 1.1 with a GCI of 7.7 %.
     """
     best = []
     for v, g in grids.items():
@@ -98,10 +116,9 @@ def unequal_cut_depths(rows) -> str:
     """
     notes = []
     for variant in dict.fromkeys(r["variant"] for r in rows):
-        depths = [(r["value"], r.get("cut_depth", float("nan"))) for r in rows if r["variant"] == variant]
-        finite = [d for _, d in depths if np.isfinite(d)]
-        if len(finite) >= 2 and (max(finite) - min(finite)) > CUT_DEPTH_SPREAD * max(finite):
-            listed = ", ".join(f"{d:.3f}" for _, d in depths)
+        depths = [r.get("cut_depth", float("nan")) for r in rows if r["variant"] == variant]
+        if _spread(depths):
+            listed = ", ".join(f"{d:.3f}" for d in depths)
             notes.append(f"{variant} took depths of cut {listed} mm over the family")
     if not notes:
         return ""
