@@ -218,8 +218,6 @@ def _study(args):
                 print(f"{variant:>6} {label} over {key}: {_convergence_line(grids[quantity])}")
     if ref is not None:
         print(f"force reference: {ref['force_reference']} ({ref['variant']}), Fc = {ref['cutting_force']:.2f} N/mm")
-        if ref["force_reference"] == "extrapolated per depth of cut":
-            print("  (its force per depth times the scene's depth of cut: its runs cut depths of their own)")
     print(
         f"study.csv, convergence.json and work_precision.png in {args.out}"
         + (f"; {len(failed)} runs failed" if failed else "")
