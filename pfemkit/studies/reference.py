@@ -37,18 +37,21 @@ def add_errors(rows, grids=None):
     if not ok:
         return None
     grids = convergence(rows) if grids is None else grids
-    # a family that cut depths of its own per resolution is judged by its force per depth where that converges
-    per_depth = {v for v in grids if _depths_spread(ok, v) and _specific_reference(ok, {v: grids[v]})}
-    monotone = [(g["cutting_force"].gci_fine, v) for v, g in grids.items()
-                if "cutting_force" in g and g["cutting_force"].plausible and v not in per_depth]  # fmt: skip
-    variant = min(monotone)[1] if monotone else None
-    specific = None if monotone else _specific_reference(ok, grids)
-    pool = [r for r in ok if r["variant"] == (variant or (specific or {}).get("variant") or "pfem")] or ok
+    # each variant's candidate, with its GCI: a family that cut depths of its own per resolution is judged
+    # by its force per depth where that converges, the others by F_c where it converges
+    candidates = []
+    for v, g in grids.items():
+        per_depth = _specific_reference(ok, {v: g}) if _depths_spread(ok, v) else None
+        if per_depth is not None:
+            candidates.append((g["specific_cutting_force"].gci_fine, v, per_depth))
+        elif "cutting_force" in g and g["cutting_force"].plausible:
+            extrapolated = {"variant": v, "cutting_force": g["cutting_force"].extrapolated}
+            candidates.append((g["cutting_force"].gci_fine, v, {**extrapolated, "force_reference": "extrapolated"}))
+    best = min(candidates, key=lambda c: (c[0], c[1]))[2] if candidates else _specific_reference(ok, grids)
+    pool = [r for r in ok if r["variant"] == (best or {}).get("variant", "pfem")] or ok
     ref = dict(min(pool, key=lambda r: r["value"]), force_reference="finest run")
-    if variant is not None:
-        ref.update(cutting_force=grids[variant]["cutting_force"].extrapolated, force_reference="extrapolated")
-    elif specific is not None:
-        ref.update(specific)
+    if best is not None:
+        ref.update(best)
     sref = np.asarray(ref["sigma_xx"], dtype=float)
     for r in rows:
         if r not in ok:
