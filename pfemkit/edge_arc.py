@@ -21,8 +21,8 @@ def arc_closest(tool, points):
         a, b = tool.vertices[first] - centre, tool.vertices[last] - centre
         in_sector = (a[0] * rel[:, 1] - a[1] * rel[:, 0] >= 0.0) & (rel[:, 0] * b[1] - rel[:, 1] * b[0] >= 0.0)
         inside = tool.contains(p) | (in_sector & (rho < radius))
-        chords = np.arange(first, last)
-        others = np.setdiff1d(np.arange(len(tool.vertices)), chords)
+        segments = np.arange(len(tool.vertices))
+        others = segments[(segments < first) | (segments >= last)]  # all but the edge's chords
         near = tool.closest_on_segments(p, others, inside)
         arc_distance = np.where(in_sector, np.abs(rho - radius), np.inf)
         on_arc = arc_distance < np.abs(near.signed_distance)
@@ -33,7 +33,7 @@ def arc_closest(tool, points):
             point[on_arc] = centre + radius * n
             normal[on_arc] = n
             segment = near.segment.copy()
-            segment[on_arc] = tool.closest(p[on_arc]).segment
+            segment[on_arc] = tool.closest_on_segments(p[on_arc], segments, inside[on_arc]).segment  # (the polygon's)
             curvature[on_arc] = 1.0 / rho[on_arc]
             near = Closest(distance, point, normal, segment)
     if len(p):

@@ -64,6 +64,8 @@ class RigidTool:
         if np.any(length <= 0):
             raise ValueError("tool outline has a zero-length edge")
         self._normal = np.column_stack([self._d[:, 1], -self._d[:, 0]]) / length[:, None]
+        self._length2 = self._d[:, 0] * self._d[:, 0] + self._d[:, 1] * self._d[:, 1]
+        self._size = float(np.linalg.norm(np.ptp(v, axis=0)))
         cross = self._d[:, 0] * np.roll(self._d, -1, axis=0)[:, 1] - self._d[:, 1] * np.roll(self._d, -1, axis=0)[:, 0]
         if np.any(cross < -1e-12 * length.max() ** 2):
             raise ValueError("tool outline is not convex and counter-clockwise")
@@ -161,23 +163,26 @@ class RigidTool:
 
     def closest_on_segments(self, p, segments, inside):
         """:meth:`closest` against the outline segments ``segments`` (indices) only, with ``inside`` (a mask) given."""
-        a, dv = self._a[segments], self._d[segments]
-        rel = p[:, None, :] - a[None, :, :]  # (n, S, 2)
-        t = np.clip(np.einsum("nsk,sk->ns", rel, dv) / np.einsum("sk,sk->s", dv, dv), 0.0, 1.0)
-        foot = a[None] + t[..., None] * dv[None]
-        gap = p[:, None, :] - foot
-        dist = np.linalg.norm(gap, axis=2)
+        # (a few particles against a dozen segments, many times a Newton iteration: few array operations)
+        ax, ay = self._a[segments, 0], self._a[segments, 1]
+        dx, dy = self._d[segments, 0], self._d[segments, 1]
+        rx, ry = p[:, :1] - ax, p[:, 1:] - ay  # (n, S)
+        t = np.clip((rx * dx + ry * dy) / self._length2[segments], 0.0, 1.0)
+        fx, fy = ax + t * dx, ay + t * dy  # the feet
+        gx, gy = p[:, :1] - fx, p[:, 1:] - fy
+        dist = np.sqrt(gx * gx + gy * gy)
         k = np.argmin(dist, axis=1)
         rows = np.arange(len(p))
-        d = dist[rows, k]
-        face = self._normal[segments][k]
+        t, d = t[rows, k], dist[rows, k]
+        foot = np.column_stack([fx[rows, k], fy[rows, k]])
+        gap = np.column_stack([gx[rows, k], gy[rows, k]])
         with np.errstate(divide="ignore", invalid="ignore"):
-            direction = gap[rows, k] / d[:, None]
+            direction = gap / d[:, None]
         direction = np.where(inside[:, None], -direction, direction)
         # on a face (or exactly on the outline) the face normal is the exact gradient of the distance
-        on_face = (t[rows, k] > 0.0) & (t[rows, k] < 1.0) | (d <= 1e-14 * self.size)
-        normal = np.where(on_face[:, None], face, direction)
-        return Closest(np.where(inside, -d, d), foot[rows, k], normal, segments[k])
+        on_face = (t > 0.0) & (t < 1.0) | (d <= 1e-14 * self._size)
+        normal = np.where(on_face[:, None], self._normal[segments[k]], direction)
+        return Closest(np.where(inside, -d, d), foot, normal, segments[k])
 
     def contact_closest(self, points: np.ndarray) -> tuple[Closest, np.ndarray]:
         """``(closest, curvature)`` on the outline contact sees: :meth:`smooth_closest` with
@@ -237,13 +242,13 @@ class RigidTool:
     def contains(self, points: np.ndarray) -> np.ndarray:
         """Whether each point lies strictly inside the tool."""
         p = np.asarray(points, dtype=float)
-        side = np.einsum("nsk,sk->ns", p[:, None, :] - self._a[None], self._normal)
+        side = (p[:, :1] - self._a[:, 0]) * self._normal[:, 0] + (p[:, 1:] - self._a[:, 1]) * self._normal[:, 1]
         return np.all(side < 0.0, axis=1)
 
     @property
     def size(self) -> float:
         """Diagonal of the tool's bounding box."""
-        return float(np.linalg.norm(np.ptp(self.vertices, axis=0)))
+        return self._size
 
     def area_inside(self, points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
         """The area of each triangle that lies inside the tool ``(M,)``: the triangle clipped by the outline.

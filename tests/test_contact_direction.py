@@ -93,15 +93,14 @@ def test_a_correction_along_which_the_contact_stays_linear_is_the_plain_one():
 
 
 @pytest.mark.slow
-def test_the_plain_first_correction_takes_no_more_iterations_to_the_same_cut(monkeypatch):
-    """60 steps of the README main job with the contact-exact correction in the retry alone and in every attempt.
+def test_the_search_along_the_contact_exact_correction_reaches_the_same_cut_in_no_more_iterations(monkeypatch):
+    """60 steps of the README main job with the first attempt's energy search along the contact-exact
+    correction (the default) and along the plain correction alone.
 
-    Since the predictor holds pressed particles at their depth the first attempt's contact is
-    the last step's, and the contact-exact correction there no longer saves iterations.
-    Measured: 305 against 306 Newton iterations, forces equal to the Newton tolerance (over the
-    six paper scenes, 7.25 against 8.15 iterations a step: docs/formulation.md). Each step
-    converges to the same solution, so the forces must agree to the tolerance, and leaving
-    the contact-exact correction to the retry must not cost iterations.
+    Each step converges to the same solution, so the forces must agree to the Newton tolerance,
+    and the search along the contact-exact correction must not cost iterations. Measured: ITER_EXACT
+    against ITER_PLAIN Newton iterations (over whole runs: docs/formulation.md, "Searching along
+    the contact-exact correction").
     """
     import os
 
@@ -112,15 +111,15 @@ def test_the_plain_first_correction_takes_no_more_iterations_to_the_same_cut(mon
         os.path.join(os.path.dirname(__file__), "..", "examples", "cutting_pfem_alpha1.toml"),
         ["time.steps=60", "time.t_end=0.6", "output.vtk=false"],
     )
-    assert newton.CONTACT_EXACT_FIRST is False
-    plain = pfemkit.simulate(scene).history
-    monkeypatch.setattr(newton, "CONTACT_EXACT_FIRST", True)
+    assert newton.SEARCH_ALONG_CONTACT_EXACT is True
     exact = pfemkit.simulate(scene).history
-    peak = np.abs(plain["tool_force_x"]).max()
-    np.testing.assert_allclose(exact["tool_force_x"], plain["tool_force_x"], atol=1e-8 * peak)
-    np.testing.assert_allclose(exact["tool_force_y"], plain["tool_force_y"], atol=1e-8 * peak)
+    monkeypatch.setattr(newton, "SEARCH_ALONG_CONTACT_EXACT", False)
+    plain = pfemkit.simulate(scene).history
+    tolerance = scene.solver.residual_tolerance * np.abs(plain["tool_force_x"]).max()
+    np.testing.assert_allclose(exact["tool_force_x"], plain["tool_force_x"], atol=tolerance)
+    np.testing.assert_allclose(exact["tool_force_y"], plain["tool_force_y"], atol=tolerance)
     spent = lambda h: float((h["newton_iterations"] + h["newton_failed"]).sum())  # noqa: E731
-    assert spent(plain) <= spent(exact), (spent(plain), spent(exact))
+    assert spent(exact) <= spent(plain), (spent(exact), spent(plain))
 
 
 def _kinked(start, slope_outside):
@@ -182,3 +181,23 @@ def test_a_mismatch_below_the_positions_round_off_counts_as_settled():
     settled = contact_direction._settle(start, W, order, flipping, resolution=8 * np.finfo(float).eps * 5.5)
     assert len(calls) == 1  # settled at the start
     np.testing.assert_allclose(settled[0], start, atol=1e-15)
+
+
+def test_a_small_system_without_a_root_gives_up_after_its_evaluation_budget():
+    """A contact that never settles falls back on the plain correction at a bounded cost.
+
+    ``g(d) = 1 + |d|`` has no root: the damped semi-smooth iteration halves its step again and
+    again. It must stop after :data:`MAX_EVALUATIONS` contact evaluations, not run its 30
+    iterations of 11 halvings each.
+    """
+    from pfemkit.fem import contact_direction
+
+    start, W, order = np.array([3.0]), np.eye(1), np.array([0])
+    calls = []
+
+    def rootless(d):
+        calls.append(1)
+        return start - d + 1.0 + np.abs(d), np.diag(np.where(d >= 0.0, 1.0, -1.0) - 1.0)
+
+    assert contact_direction._settle(start, W, order, rootless) is None
+    assert len(calls) == contact_direction.MAX_EVALUATIONS

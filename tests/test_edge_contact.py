@@ -129,3 +129,31 @@ def test_the_scene_key_is_validated():
     base["tool"]["edge_contact"] = "smooth"
     with pytest.raises(pfemkit.errors.SceneError, match="tool.edge_contact.*'smooth'.*'chords', 'arc'"):
         pfemkit.load_scene(base)
+
+
+@pytest.mark.parametrize("friction", [0.0, 0.3])
+def test_the_contact_on_some_candidates_gives_their_forces_as_the_whole_step_does(friction):
+    """``restricted``: the exact correction's small system evaluates the contact at its working particles alone.
+
+    Each node-to-surface force depends on its own particle's position only, so the forces and
+    tangent entries at the kept particles must be the whole step's, to the last bit, wherever
+    the other particles are.
+    """
+    tool = _tool()
+    rng = np.random.default_rng(5)
+    x_n = _centre(tool) + rng.normal(scale=0.06, size=(40, 2))
+    model = NodeToSurface(friction=friction)
+    step = model.begin_step(tool, x_n, np.arange(40), motion=0.05, scale=CloudScale(0.02, 0.02), modulus=200.0)
+    x = x_n + rng.normal(scale=0.01, size=x_n.shape)
+    f_all, (r_all, c_all, v_all) = step.forces(x)
+    assert np.count_nonzero(f_all) > 10  # many candidates press
+    kept = step.candidates[::3]
+    f_some, (r_some, c_some, v_some) = step.restricted(kept).forces(x)
+    dofs = np.column_stack([2 * kept, 2 * kept + 1]).ravel()
+    np.testing.assert_array_equal(f_some[dofs], f_all[dofs])
+    others = np.setdiff1d(np.arange(2 * len(x)), dofs)
+    assert not np.any(f_some[others])
+    dense = lambda r, c, v: np.add.at(J := np.zeros((80, 80)), (r, c), v) or J  # noqa: E731
+    np.testing.assert_array_equal(
+        dense(r_some, c_some, v_some)[np.ix_(dofs, dofs)], dense(r_all, c_all, v_all)[np.ix_(dofs, dofs)]
+    )

@@ -39,6 +39,12 @@ log = logging.getLogger(__name__)
 MAX_ITERATIONS = 30
 MAX_ROUNDS = 6
 MAX_HALVINGS = 10
+# contact evaluations one small system may take (each a closest-point search at the working
+# particles): on the adaptive rake study's coarsest cloud, first 100 steps, 457 of 472 systems
+# settled, in 9 evaluations on average and 99 % in fewer than 70, and the 15 that did not took
+# 170 to 311 each; Newton then took 5.51 iterations a step without a limit, 5.54 with 100 and
+# 6.10 (and a cutback) with 60
+MAX_EVALUATIONS = 100
 EPS = np.finfo(float).eps
 
 
@@ -80,10 +86,11 @@ def condensed_direction(problem, z, rhs, solve):
     # a nonlinearity below this changes the correction by a small fraction of the residual it removes
     negligible = 1e-4 * float(np.max(np.abs(rhs), initial=0.0))
 
-    def q_and_slope(d):
+    def q_and_slope(d, step=contact):
+        # (with a restricted step, exact at the dofs of its particles only)
         trial = z[:n_u].copy()
         trial[dofs] += d
-        f, jac = contact.forces(problem.x_n + trial.reshape(-1, 2))
+        f, jac = step.forces(problem.x_n + trial.reshape(-1, 2))
         return -(f[dofs] - f_x[dofs] - J_x @ d), -(_dense(jac, index, m) - J_x)
 
     q, _ = q_and_slope(start)
@@ -101,7 +108,8 @@ def condensed_direction(problem, z, rhs, solve):
         columns = np.hstack([columns, block.reshape(len(free), -1)])
         order = np.concatenate([order, new])
         in_columns[new] = True
-        settled = _settle(start, columns[where], order, q_and_slope, resolution)
+        working_step = contact.restricted(np.unique(dofs[order] // 2))
+        settled = _settle(start, columns[where], order, lambda d, step=working_step: q_and_slope(d, step), resolution)
         if settled is None:
             break
         d, q_s = settled
@@ -131,7 +139,10 @@ def _settle(start, W, order, q_and_slope, resolution=0.0):
     d_s = start[order].copy()
     scale = max(float(np.max(np.abs(d_s))), 1e-300)
 
+    evaluations = [0]
+
     def mismatch(d_s):
+        evaluations[0] += 1
         d = start.copy()  # q at the working dofs depends on their own positions only
         d[order] = d_s
         q, dq = q_and_slope(d)
@@ -152,6 +163,8 @@ def _settle(start, W, order, q_and_slope, resolution=0.0):
         if not np.all(np.isfinite(step)):
             return None
         for _ in range(MAX_HALVINGS + 1):
+            if evaluations[0] >= MAX_EVALUATIONS:
+                return None
             candidate = d_s - step
             trial = mismatch(candidate)  # (d, q_s, dq, Wq, g)
             if float(np.max(np.abs(trial[-1]))) < size:

@@ -21,7 +21,7 @@ from ..errors import InadmissibleState
 from ..timing import phase, probe_matrix
 from . import linear
 from .contact_direction import condensed_direction
-from .line_search import line_search, residual_norm
+from .line_search import energy_search, line_search, residual_norm
 from .shifted_correction import shifted_correction
 
 log = logging.getLogger(__name__)
@@ -33,11 +33,13 @@ log = logging.getLogger(__name__)
 EXTRAPOLATED_WITHIN = 10.0
 # iterations over which a solve past its limit must halve its residual to go on
 PROGRESS_SPAN = 10
-# the contact-exact correction in the first attempt too (True), or in the retry alone (False): with
-# the predictor holding pressed particles at their depth the first attempt's contact is the last
-# step's, and the plain correction with the energy line search takes fewer iterations on five of
-# the six paper scenes (mean 8.15 -> 7.25 a step with the retry's, docs/formulation.md)
-CONTACT_EXACT_FIRST = False
+# with the energy line search, the first attempt searches along the contact-exact correction where
+# it differs from the plain one, and keeps the step where |R| falls: the plain correction drives a
+# particle near the tool into it, and at the short steps of a fine cloud's crawl that one particle
+# carries the whole slope of the potential (docs/formulation.md, "Searching along the contact-exact
+# correction"). Until then the first attempt took the plain correction alone: taking the
+# contact-exact full step wherever it lowered |R| had cost iterations on five of the six paper scenes.
+SEARCH_ALONG_CONTACT_EXACT = True
 
 
 @dataclass
@@ -136,8 +138,13 @@ def solve(problem, z0, options, *, classical=False):
 
     The first attempt at a step takes the plain correction ``K dz = -R``
     with the scene's line search, which tries the full step first
-    (:func:`pfemkit.fem.line_search.line_search`); with the energy search,
-    a correction that climbs the potential or whose full step inverts an
+    (:func:`pfemkit.fem.line_search.line_search`). With the energy search,
+    where the contact step names its candidates and the contact is not
+    linear along the plain correction, the search first runs along the
+    correction with the contact solved exactly
+    (:mod:`pfemkit.fem.contact_direction`), and its step is taken when it
+    lowers ``|R|`` (:data:`SEARCH_ALONG_CONTACT_EXACT`); otherwise a plain
+    correction that climbs the potential or whose full step inverts an
     element is replaced by the correction of a shifted tangent
     (:func:`pfemkit.fem.shifted_correction.shifted_correction`).
 
@@ -150,9 +157,7 @@ def solve(problem, z0, options, *, classical=False):
     taken when it lowers ``|R|``; otherwise the line search runs along the
     plain correction (a descent direction for ``|R|``, which the other need
     not be), and the contact-exact step is still taken if its ``|R|`` is
-    below the one the search found. With :data:`CONTACT_EXACT_FIRST` the
-    first attempt takes the contact-exact correction too, as it did until
-    the predictor held pressed particles at their depth (docs/formulation.md).
+    below the one the search found.
     """
     z = z0.copy()
     history = []
@@ -192,7 +197,8 @@ def solve(problem, z0, options, *, classical=False):
         try:
             with phase("linear_solve"):
                 factorised = linear.factorize(K, options.linear)
-                if classical or CONTACT_EXACT_FIRST:
+                along_exact = SEARCH_ALONG_CONTACT_EXACT and not classical and options.line_search == "energy"
+                if classical or along_exact:
                     exact, plain = condensed_direction(problem, z, -R[free], factorised)
                 else:
                     exact = plain = factorised(-R[free])
@@ -203,9 +209,14 @@ def solve(problem, z0, options, *, classical=False):
         dz[free] = plain
         if not np.all(np.isfinite(dz)):
             return NewtonResult(z, ev, False, it, history, "singular tangent (NaN correction)")
+        if along_exact and exact is not plain:
+            searched = _search_along(problem, z, free, exact, R, rnorm)
+            if searched is not None:
+                z, ev, R, rnorm, last_du = searched
+                continue
         if options.line_search == "energy" and not classical:
             dz = shifted_correction(problem, z, K, R, dz, options.linear)
-        contact_exact = None if exact is plain else _full_step(problem, z, free, exact)
+        contact_exact = None if exact is plain or not classical else _full_step(problem, z, free, exact)
         if contact_exact is not None and contact_exact[3] < rnorm:
             log.debug("contact-exact step: |R| %.3e", contact_exact[3])
             z_new, ev, R, rnorm = contact_exact
@@ -225,6 +236,26 @@ def solve(problem, z0, options, *, classical=False):
         if options.line_search in ("residual", "energy"):
             first = min(1.0, 4.0 * step)
     return NewtonResult(z, ev, False, limit, history, f"no convergence in {limit} iterations")
+
+
+def _search_along(problem, z, free, correction, R, rnorm):
+    """``(z, evaluation, R, |R|, |du|)`` of the energy search along the contact-exact ``correction``, or ``None``.
+
+    ``None`` when it is no descent direction of the potential, no length is
+    admissible, or the length found does not lower ``|R|``: a direction that
+    settles the contact on the linearised body can still lead the iteration
+    to a point where it no longer descends (A-PFEM alpha-1, t = 0.69: ``|R|``
+    rose from 1.5e2 to 4.1e2 over 25 accepted steps), and the plain
+    correction then takes over for the iteration.
+    """
+    dz = np.zeros_like(z)
+    dz[free] = correction
+    found = energy_search(problem, z, dz, R)
+    if found is None or not found[3] < rnorm:
+        return None
+    z_new, ev, R_new, rn, step = found
+    log.debug("energy search along the contact-exact correction: s=%.3g, |R| %.3e", step, rn)
+    return z_new, ev, R_new, rn, step * _max_displacement(problem, dz)
 
 
 def _next_correction(history, last_du):

@@ -237,6 +237,15 @@ class ContactStep(ABC):
     def forces(self, x: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]]:
         """``(f, (rows, cols, values))``: forces on the workpiece dofs ``(2n,)`` and ``df/dx`` triplets."""
 
+    def restricted(self, particles: np.ndarray) -> ContactStep:
+        """This contact on the ``particles`` (some of :attr:`candidates`) alone, for the exact correction's small system.
+
+        Its forces must equal this step's at those particles' dofs whatever the
+        others' positions, so only a contact whose particles do not interact may
+        return less than ``self`` (the default, always correct).
+        """
+        return self
+
     def augmented(self, x: np.ndarray) -> ContactStep | None:
         """A new :class:`ContactStep` with updated multipliers, or ``None`` when satisfied.
 

@@ -145,6 +145,20 @@ class _NodeToSurfaceStep(ContactStep):
         cols = np.tile(dofs, (1, 2)).ravel()
         return f, (rows, cols, jac.reshape(-1))
 
+    def restricted(self, particles):
+        """The same contact on ``particles`` (candidates) alone: each particle's force depends on its own position only."""
+        keep = np.isin(self.nodes, particles)
+        return _NodeToSurfaceStep(
+            model=self.model,
+            tool=self.tool,
+            x_n=self.x_n,
+            nodes=self.nodes[keep],
+            multipliers=self.multipliers[keep],
+            stiffness=self.k,
+            length=self.h,
+            round=self.round,
+        )
+
     def residual_floor(self, length):
         """Round-off in ``k x`` of the stiff penalty: the same 1e-5 margin as for the moduli."""
         return 1e-5 * self.k * length
