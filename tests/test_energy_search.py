@@ -132,3 +132,37 @@ def test_a_descending_correction_that_keeps_the_elements_is_kept_and_one_that_in
     scale = np.median(K.diagonal())
     np.testing.assert_allclose(shifted, -R / (K.diagonal() + 1e-3 * scale), rtol=1e-12)
     assert abs(shifted[1]) < 1.0 and shifted[0] == pytest.approx(-0.25, rel=1e-3)
+
+
+class _Quadratic:
+    """``R(z) = A z`` with ``A = diag(1, 100)``: the gradient of ``z . A z / 2``; both unknowns free."""
+
+    n_u = 2
+    free = np.arange(2)
+    A = np.diag([1.0, 100.0])
+
+    def evaluate(self, z, tangent=True):
+        return _Evaluation(self.A @ z, sp.csr_matrix(self.A) if tangent else None)
+
+    def residual(self, ev, z):
+        return ev.force
+
+
+def test_the_search_along_the_contact_exact_correction_is_kept_only_where_the_residual_falls():
+    """Newton's first attempt takes the contact-exact correction's energy step only if it lowers ``|R|``.
+
+    From ``z = (1, 0)`` (``|R| = 1``) along ``d = (-1, -0.1)`` the potential is least at
+    ``s = 1/2``, where ``R = (0.5, -5)``: a descent of the potential that raises the residual
+    fivefold, the kind of step that led A-PFEM alpha-1 away from its solution (docs/formulation.md).
+    Along ``d = (-1, 0)`` the same search lands on the solution, and is kept.
+    """
+    from pfemkit.fem.newton import _search_along
+
+    problem, z = _Quadratic(), np.array([1.0, 0.0])
+    R = problem.residual(problem.evaluate(z), z)
+    assert _search_along(problem, z, problem.free, np.array([-1.0, -0.1]), R, 1.0) is None
+    found = _search_along(problem, z, problem.free, np.array([-1.0, 0.0]), R, 1.0)
+    assert found is not None
+    z_new, ev, R_new, rnorm, du = found
+    np.testing.assert_allclose(z_new, [0.0, 0.0], atol=1e-12)
+    assert rnorm < 1e-12 and du == pytest.approx(1.0)
