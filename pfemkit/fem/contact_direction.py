@@ -133,7 +133,8 @@ def _settle(start, W, order, q_and_slope, resolution=0.0):
     branch (contact on and off, or the face it presses on) between two
     iterates, so a step that does not lower ``max|g|`` is halved (up to
     ``MAX_HALVINGS`` times). ``resolution`` (mm) is the positions' round-off:
-    a mismatch below it counts as solved.
+    a mismatch below it counts as solved. After :data:`MAX_EVALUATIONS`
+    evaluations of ``q_and_slope`` it gives up (``None``).
     """
     W_SS = W[order]
     d_s = start[order].copy()
