@@ -13,13 +13,17 @@ top surface; ``g`` is the rake angle.
   rows, so a chip lifted off the rake face keeps its thickness.
 * **Chip thickness ratio** ``r = t0 / t_c`` and the **shear angle** of
   the thin-shear-plane model (Merchant): ``tan(phi) = r cos(g) / (1 - r sin(g))``.
-* **Depth of cut taken** ``t_m``: ``top`` minus the height of the machined
-  surface behind the edge (the highest mesh node between ``0.5 t0`` and
-  ``2 t0`` past the tool's lowest point and below ``t0 / 2`` above it,
-  where only the workpiece under the clearance face can be). A cut
-  whose particles separate at the edge leaves the surface at the particle
-  row that passes under the edge, so ``t_m`` differs from ``t0`` by up to
-  a spacing; docs/convergence.md measures what that does to the force.
+* **Depth of cut taken** ``t_m``: ``top`` minus the mean height of the
+  machined surface behind the edge, from ``0.5 t0`` to ``2 t0`` past the
+  tool's lowest point: the mesh's upward-facing boundary edges there, below
+  ``t0 / 2`` above that point (where only the workpiece under the clearance
+  face can be), integrated over the window as the piecewise-linear surface
+  they are. A mean and not the highest node, because a particle standing
+  proud of an otherwise flat surface (docs/convergence.md) moves the highest
+  node by its whole height and the mean by its area over the window's width.
+  A cut whose particles separate at the edge leaves the surface at the
+  particle row that passes under the edge, so ``t_m`` differs from ``t0`` by
+  up to a spacing; docs/convergence.md measures what that does to the force.
 * **Contact length**: along the rake face from where it meets the edge's
   arc, to the farthest particle carrying a contact force (the arc itself is
   not counted).
@@ -73,17 +77,29 @@ def chip_thickness(points, triangles, tool, *, top, t0, band=(1.0, 2.0), reach=4
 
 
 def cut_depth(points, triangles, tool, *, top, t0):
-    """``top`` minus the machined surface's height behind the edge (``nan`` before the cut has passed the edge)."""
-    nodes = np.unique(np.asarray(triangles, dtype=np.int64))
-    if len(nodes) == 0:
+    """``top`` minus the machined surface's mean height behind the edge (``nan`` before the cut has passed it)."""
+    from .mesh.topology import boundary_edges, orient_ccw
+
+    triangles = np.asarray(triangles, dtype=np.int64)
+    if len(triangles) == 0:
         return NAN
-    p = np.asarray(points)[nodes]
+    p = np.asarray(points, dtype=float)
+    edges = boundary_edges(orient_ccw(p, triangles))
+    a, b = p[edges[:, 0]], p[edges[:, 1]]
     tip = tool.lowest_point
-    past = p[:, 0] - tip[0]
-    behind = (past >= 0.5 * t0) & (past <= 2.0 * t0) & (p[:, 1] < tip[1] + 0.5 * t0)
-    if not np.any(behind):
+    lo, hi = tip[0] + 0.5 * t0, tip[0] + 2.0 * t0
+    upward = b[:, 0] < a[:, 0]  # outward normal (dy, -dx) points up: the material's top, traversed right to left
+    a, b = b[upward], a[upward]  # now left to right
+    x0, x1 = np.maximum(a[:, 0], lo), np.minimum(b[:, 0], hi)
+    inside = x1 > x0
+    a, b, x0, x1 = a[inside], b[inside], x0[inside], x1[inside]
+    slope = (b[:, 1] - a[:, 1]) / (b[:, 0] - a[:, 0])
+    y0, y1 = a[:, 1] + slope * (x0 - a[:, 0]), a[:, 1] + slope * (x1 - a[:, 0])
+    below = 0.5 * (y0 + y1) < tip[1] + 0.5 * t0  # not the chip's underside, nor anything above the clearance face
+    width = (x1 - x0)[below]
+    if width.sum() <= 0.0:
         return NAN
-    return float(top - p[behind, 1].max())
+    return float(top - (0.5 * (y0 + y1))[below] @ width / width.sum())
 
 
 def shear_angle(ratio, rake_angle):

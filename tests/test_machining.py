@@ -83,6 +83,39 @@ def test_cut_depth_is_the_machined_surface_behind_the_edge(surface):
     assert math.isnan(machining.cut_depth(ahead, Delaunay(ahead).simplices, TOOL, top=TOP, t0=T0))
 
 
+def _machined(surface_height, x):
+    """Particles of a workpiece past the edge whose top row lies at ``surface_height(x)``, meshed by Delaunay."""
+    rows = np.linspace(0.0, 1.0, 9)
+    points = np.array([[xi, f * surface_height(xi)] for xi in x for f in rows])
+    # a structured triangulation: Delaunay's would fill the convex hull over a bump
+    n = len(rows)
+    corner = np.array([i * n + j for i in range(len(x) - 1) for j in range(n - 1)])
+    lower = np.column_stack([corner, corner + n, corner + n + 1])
+    upper = np.column_stack([corner, corner + n + 1, corner + 1])
+    return points, np.vstack([lower, upper])
+
+
+def test_cut_depth_is_the_mean_surface_not_its_highest_particle():
+    tip = TOOL.lowest_point
+    lo, hi = tip[0] + 0.5 * T0, tip[0] + 2.0 * T0
+    # a tilted surface: the mean over the window is its height at the window's middle
+    x = tip[0] + np.linspace(-0.3, 1.5, 37)
+    tilt = lambda xi: 0.43 + 0.02 * (xi - tip[0])  # noqa: E731
+    points, triangles = _machined(tilt, x)
+    assert machining.cut_depth(points, triangles, TOOL, top=TOP, t0=T0) == pytest.approx(
+        TOP - tilt(0.5 * (lo + hi)), abs=1e-12
+    )
+    # a flat surface with one particle standing proud by d: a triangle of area d * s over the window's width
+    s, d, flat = 0.05, 0.03, 0.44
+    x = tip[0] + np.arange(-6, 31) * s  # a node at lo + 0.1 + k s
+    bump = x[np.argmin(np.abs(x - (lo + 0.3)))]
+    height = lambda xi: flat + (d if xi == bump else 0.0)  # noqa: E731
+    points, triangles = _machined(height, x)
+    measured = machining.cut_depth(points, triangles, TOOL, top=TOP, t0=T0)
+    assert measured == pytest.approx(TOP - flat - d * s / (hi - lo), abs=1e-12)
+    # (the highest particle, which the depth was once read from, would have given TOP - flat - d)
+
+
 def test_steadiness_of_known_histories():
     x = np.linspace(0.0, 4.0, 401)
     flat = machining.steadiness(x, np.full_like(x, 300.0), window=0.5)

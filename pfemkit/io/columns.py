@@ -80,7 +80,7 @@ COLUMNS = {
     "rake_friction_ratio": ("1", "sum |f_t| / sum |f_n| of the contact forces on the rake face (with a cutting tool)"),
     "cut_depth": (
         "mm",
-        "depth of cut taken: initial top minus the machined surface behind the edge (with a cutting tool)",
+        "depth of cut taken: initial top minus the mean height of the machined surface behind the edge (with a cutting tool)",
     ),
     "temperature_max": ("K", "highest particle temperature at the end of the step (with [thermal])"),
     "temperature_mean": ("K", "capacity-weighted mean temperature of the step's mesh at its end (with [thermal])"),
