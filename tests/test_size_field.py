@@ -451,6 +451,44 @@ def test_the_loop_gives_back_the_area_of_a_removal_from_the_outline():
     assert 0.03 * h < lift[0] < 0.15 * h  # about the bump's area over the chord, shared with the edges beside it
 
 
+def test_the_loop_refuses_a_removal_from_a_flat_outline_whose_remesh_drops_an_element():
+    """A row of five particles 1.4 spacings apart, 0.7 above the top: taking the middle one off its flat row
+    takes no triangle off the outline, but the chord left behind spans more than the alpha circle and the
+    element under it goes. Moving the two neighbours up would give the area back as two bumps round a notch
+    (the bumpy machined surface of docs/convergence.md); the removal is refused instead."""
+    import pfemkit
+    from pfemkit.loop.mesh_step import build_mesh
+    from pfemkit.loop.parts import Parts
+    from pfemkit.loop.refine_step import OPEN_TOLERANCE, _meshed_area, coarsen
+
+    scene = pfemkit.load_scene("examples/cutting_adaptive_alpha1.toml", ["time.steps=2", "time.t_end=0.02"])
+    parts = Parts.of(scene)
+    p0 = parts.initial_particles()
+    top = np.flatnonzero(np.isclose(p0.x[:, 1], p0.x[:, 1].max()))
+    row = sorted(top, key=lambda k: p0.x[k, 0])
+    a = row[20]
+    h = p0.x[row[21], 0] - p0.x[a, 0]
+    extra = np.array([[p0.x[a, 0] + 1.4 * h * k, p0.x[a, 1] + 0.7 * h] for k in range(5)])
+    p = p0.appended(
+        X0=extra, x=extra, v=np.zeros_like(extra), state=np.tile(p0.state[0], (5, 1)), pressure=np.zeros(5),
+        reference_area=np.full(5, p0.reference_area[a]),
+    )  # fmt: skip
+    n0 = len(p0.x)
+    triangles = build_mesh(parts, p).triangles
+    assert set(range(n0, n0 + 5)) <= set(np.unique(triangles).tolist())
+    without = np.ones(len(p.x), dtype=bool)
+    without[n0 + 2] = False
+    loss = _meshed_area(parts, p.x) - _meshed_area(parts, p.x[without])
+    assert loss > 0.9 * h**2 > 100 * OPEN_TOLERANCE * 2.0 * p0.reference_area[a]  # an element, not the flat row's nothing
+
+    class RemovesTheMiddle(SizeFieldInsertion):
+        def coarsen(self, particles, mesh):
+            return particles.without(particles.ids == n0 + 2)
+
+    kept, n = coarsen(Parts(**{**parts.__dict__, "refine": RemovesTheMiddle(edge_size=0.01)}), p, triangles)
+    assert n == 0 and np.array_equal(kept.ids, p.ids) and np.array_equal(kept.x, p.x)
+
+
 def test_coarsen_beyond_also_proposes_a_bump_of_the_outline_beyond_the_reach():
     """A particle inserted 0.2 spacings above the top between two top particles, 0.7 mm from the edge.
 

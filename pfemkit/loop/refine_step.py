@@ -160,7 +160,7 @@ def _kept_closed(parts: Parts, particles: Particles, kept: Particles, triangles:
         if abs(area - base) <= allowed[r]:
             keep, base = trial, area
             continue
-        moved = _area_given_back(parts, x, trial, (preceding.get(r), following.get(r)), base, area, allowed[r], body)
+        moved = _area_given_back(parts, x, trial, (preceding.get(r), r, following.get(r)), base, area, allowed[r], body)
         if moved is None:
             refused += 1
         else:
@@ -174,20 +174,23 @@ def _kept_closed(parts: Parts, particles: Particles, kept: Particles, triangles:
     return kept.without(~keep)
 
 
-def _area_given_back(parts, x, keep, neighbours, base, area, allowed, body=None):
+def _area_given_back(parts, x, keep, outline, base, area, allowed, body=None):
     """``(x, area)`` with the removed outline particle's two outline neighbours moved to restore ``base``.
 
-    A removal on the outline takes the triangle it made with its neighbours
-    ``a`` and ``b`` off the body (or, in a dent, adds it). Moving ``a`` and
-    ``b`` along the outward normal of the chord ``a b`` by ``delta`` (inward
-    where ``delta < 0``) gives it back; ``delta`` is estimated from the
-    chord, then corrected once by the secant on the measured area.
-    ``None`` when the particle is not on the outline between two kept
-    particles whose motion is free (not a Dirichlet boundary's), when the
-    move would be more than half the particles' size or reach into the tool,
-    or when the area is not restored to ``allowed``.
+    ``outline`` is ``(a, r, b)``: the removed particle ``r`` and its outline
+    neighbours. A removal on the outline takes the triangle ``a r b`` off
+    the body (or, in a dent, adds it). Moving ``a`` and ``b`` along the
+    outward normal of the chord ``a b`` by ``delta`` (inward where
+    ``delta < 0``) gives it back; ``delta`` is estimated from the chord,
+    then corrected once by the secant on the measured area. ``None`` when
+    the particle is not on the outline between two kept particles whose
+    motion is free (not a Dirichlet boundary's), when the meshed area
+    changed by more than that triangle (the remesh dropped or added elements
+    elsewhere: moving ``a`` and ``b`` would trade a notch for two bumps),
+    when the move would be more than half the particles' size or reach into
+    the tool, or when the area is not restored to ``allowed``.
     """
-    a, b = neighbours
+    a, r, b = outline
     if a is None or b is None or not (keep[a] and keep[b]) or a == b or np.isin([a, b], parts.anchors).any():
         return None  # not between two kept outline particles, or next to one whose motion is prescribed
     chord = x[b] - x[a]
@@ -196,6 +199,10 @@ def _area_given_back(parts, x, keep, neighbours, base, area, allowed, body=None)
         return None
     normal = np.array([chord[1], -chord[0]]) / length
     lost = base - area  # negative where the removal fills a dent of the outline
+    # the outline runs with the material on its left: a bump r turns left, so a r b is counter-clockwise
+    cut_off = 0.5 * ((x[r, 0] - x[a, 0]) * (x[b, 1] - x[a, 1]) - (x[r, 1] - x[a, 1]) * (x[b, 0] - x[a, 0]))
+    if abs(lost - cut_off) > allowed:
+        return None
     reach = 0.5 * parts.scale.h_mean
 
     delta = lost / (2.0 * length)
