@@ -479,7 +479,9 @@ def test_the_loop_refuses_a_removal_from_a_flat_outline_whose_remesh_drops_an_el
     without = np.ones(len(p.x), dtype=bool)
     without[n0 + 2] = False
     loss = _meshed_area(parts, p.x) - _meshed_area(parts, p.x[without])
-    assert loss > 0.9 * h**2 > 100 * OPEN_TOLERANCE * 2.0 * p0.reference_area[a]  # an element, not the flat row's nothing
+    assert (
+        loss > 0.9 * h**2 > 100 * OPEN_TOLERANCE * 2.0 * p0.reference_area[a]
+    )  # an element, not the flat row's nothing
 
     class RemovesTheMiddle(SizeFieldInsertion):
         def coarsen(self, particles, mesh):
