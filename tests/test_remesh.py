@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from pfemkit.strategies import CloudScale
 from pfemkit.strategies.alpha_shape_2 import AlphaShape2
@@ -66,3 +67,22 @@ def test_when_triangle_fails_the_shapes_own_triangles_are_used_with_a_warning(mo
     ]
     empty = AlphaShape2(alpha=1.3).detect(pts[:2], CloudScale.of(pts[:2]))
     assert DelaunayRemesher().remesh(pts[:2], empty).shape == (0, 3)
+
+
+def test_the_remesh_covers_the_shape_on_a_grid_of_cocircular_particles():
+    """``covers_the_shape``: on a regular grid (every square's four corners on one circle, so the diagonals
+    are triangle's to choose) with a notch cut out, the mesh has the shape's area to round-off."""
+    from pfemkit.mesh.topology import triangle_areas
+    from pfemkit.strategies.alpha_shape_1 import AlphaShape1
+
+    x, y = np.meshgrid(np.arange(25.0), np.arange(12.0))
+    pts = np.column_stack([x.ravel(), y.ravel()])
+    pts = pts[~((pts[:, 0] > 8.5) & (pts[:, 0] < 13.5) & (pts[:, 1] > 6.5))]  # a notch from the top
+    shape = AlphaShape1(alpha=1.3).detect(pts, CloudScale.of(pts))
+    mesh = DelaunayRemesher().remesh(pts, shape)
+    assert DelaunayRemesher.covers_the_shape
+    area = triangle_areas(pts, shape.triangles).sum()
+    # the notch takes the 6 x 5 squares that lost a corner; at its two bottom corners the half-squares
+    # whose three corners remain stay (circumradius 0.71 < 1.3)
+    assert area == pytest.approx(24.0 * 11.0 - 6.0 * 5.0 + 2 * 0.5, rel=1e-12)
+    assert triangle_areas(pts, mesh).sum() == pytest.approx(area, rel=1e-13)

@@ -491,6 +491,47 @@ def test_the_loop_refuses_a_removal_from_a_flat_outline_whose_remesh_drops_an_el
     assert n == 0 and np.array_equal(kept.ids, p.ids) and np.array_equal(kept.x, p.x)
 
 
+def test_the_loop_measures_each_removal_on_a_patch_as_on_the_whole_cloud(monkeypatch):
+    """Sixty particles strewn about the top surface (above it, on it, below it) and all proposed for removal:
+    the guard measured on the patches round each takes the same removals, and moves the same particles to
+    the same places (to round-off), as measured on the whole cloud; the meshed area is kept."""
+    import pfemkit
+    from pfemkit.loop import refine_step
+    from pfemkit.loop.mesh_step import build_mesh
+    from pfemkit.loop.parts import Parts
+
+    scene = pfemkit.load_scene("examples/cutting_adaptive_alpha1.toml", ["time.steps=2", "time.t_end=0.02"])
+    parts = Parts.of(scene)
+    p0 = parts.initial_particles()
+    top = p0.x[:, 1].max()
+    row = np.sort(p0.x[np.isclose(p0.x[:, 1], top), 0])
+    h = row[1] - row[0]
+    rng = np.random.default_rng(7)
+    extra = np.column_stack([rng.uniform(row[5], row[-5], 60), top + rng.uniform(-0.6, 0.5, 60) * h])
+    p = p0.appended(
+        X0=extra, x=extra, v=np.zeros_like(extra), state=np.tile(p0.state[0], (60, 1)), pressure=np.zeros(60),
+        reference_area=np.full(60, p0.reference_area[0] / 4),
+    )  # fmt: skip
+    n0 = len(p0.x)
+    triangles = build_mesh(parts, p).triangles
+    assert set(range(n0, n0 + 60)) <= set(np.unique(triangles).tolist())
+
+    class RemovesTheInserted(SizeFieldInsertion):
+        def coarsen(self, particles, mesh):
+            return particles.without(particles.ids >= n0)
+
+    guarded = Parts(**{**parts.__dict__, "refine": RemovesTheInserted(edge_size=0.01)})
+    on_patches, n = refine_step.coarsen(guarded, p, triangles)
+    monkeypatch.setattr(refine_step, "PATCH_RADIUS", np.inf)
+    on_the_cloud, n_cloud = refine_step.coarsen(guarded, p, triangles)
+    assert 0 < n == n_cloud < 60 and np.array_equal(on_patches.ids, on_the_cloud.ids)
+    assert np.abs(on_patches.x - on_the_cloud.x).max() < 1e-12 * h
+    moved = np.any(on_patches.x != p.x[np.isin(p.ids, on_patches.ids)], axis=1)
+    assert np.count_nonzero(moved) >= 2  # some areas were given back
+    allowed = refine_step.OPEN_TOLERANCE * 2.0 * p.reference_area[n0:].sum()
+    assert abs(refine_step._meshed_area(parts, on_patches.x) - refine_step._meshed_area(parts, p.x)) <= allowed
+
+
 def test_coarsen_beyond_also_proposes_a_bump_of_the_outline_beyond_the_reach():
     """A particle inserted 0.2 spacings above the top between two top particles, 0.7 mm from the edge.
 

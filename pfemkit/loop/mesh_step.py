@@ -74,16 +74,20 @@ def build_mesh(parts: Parts, particles: Particles, body=None) -> RemeshResult:
     )  # fmt: skip
 
 
+def detected_shape(parts: Parts, x: np.ndarray, body=None):
+    """The scene's boundary detection of the points ``x`` (``body``: the previous mesh, for ``keep_body``)."""
+    if getattr(parts.boundary, "keep_body", False) is True:
+        return parts.boundary.detect(x, parts.scale, body=body)
+    return parts.boundary.detect(x, parts.scale)
+
+
 def detected_mesh(parts: Parts, x: np.ndarray, body=None) -> tuple[np.ndarray, float]:
     """The scene's boundary detection and remesh of the points ``x``: ``(triangles, clock at the detection's end)``.
 
     ``body`` (the previous step's mesh, ``(points, triangles)``) goes to a
     detector with ``keep_body`` (:class:`~pfemkit.strategies.base.BoundaryDetector`).
     """
-    if getattr(parts.boundary, "keep_body", False) is True:
-        shape = parts.boundary.detect(x, parts.scale, body=body)
-    else:
-        shape = parts.boundary.detect(x, parts.scale)
+    shape = detected_shape(parts, x, body)
     detected = clock.perf_counter()
     triangles = np.asarray(parts.remesh.remesh(x, shape), dtype=np.int64).reshape(-1, 3)
     if len(triangles) and (triangles.min() < 0 or triangles.max() >= len(x)):

@@ -12,7 +12,7 @@ from ..errors import PfemkitError
 from ..mesh.topology import boundary_edges, boundary_nodes, triangle_areas
 from ..particles import Particles
 from ..strategies.base import CloudMesh, StepMesh
-from .mesh_step import RemeshResult, detected_mesh
+from .mesh_step import RemeshResult, detected_mesh, detected_shape
 from .parts import Parts
 from .solve_step import StepOutcome
 
@@ -21,6 +21,9 @@ log = logging.getLogger(__name__)
 # a removal on or next to the body's outline may change the meshed area by at most this share of the
 # particle's size squared (the size-field refiner's own bound for a removal on a straight outline)
 OPEN_TOLERANCE = 1e-3
+# a removal near the outline is measured on the particles within this many times the longer of its longest
+# mesh edge and the first cloud's smallest spacing (an alpha-1 element spans at most 2 alpha h_min)
+PATCH_RADIUS = 3.0
 
 
 @dataclass(frozen=True)
@@ -119,8 +122,11 @@ def _kept_closed(parts: Parts, particles: Particles, kept: Particles, triangles:
     across it); one taken off the outline takes away the triangle it made
     with its outline neighbours, or fills it where the outline has a dent.
     Each such removal is tried against the scene's own detection and remesh,
-    all of them at once and, if that changes the area, one by one. One is
-    taken as it is if the meshed area changes by at most
+    all of them at once and, if that changes the area, one by one, each on
+    the particles within :data:`PATCH_RADIUS` of it (a detection and remesh
+    change only the elements near a removal); the outcome is checked once
+    on the whole cloud, and tried again there one by one if a patch missed
+    a change. One is taken as it is if the meshed area changes by at most
     :data:`OPEN_TOLERANCE` of the particle's size squared
     (``2 x reference_area``). Otherwise a particle on the outline goes with
     its area given back by its two outline neighbours
@@ -150,28 +156,56 @@ def _kept_closed(parts: Parts, particles: Particles, kept: Particles, triangles:
     trial[risky] = False
     if abs(_meshed_area(parts, particles.x[trial], body) - base) <= allowed[risky].sum():
         return kept
-    following, preceding = dict(outline.tolist()), {b: a for a, b in outline.tolist()}
-    x = particles.x
+    neighbours = {b: a for a, b in outline.tolist()}, dict(outline.tolist())
+    # each removal is tried on the particles round it: the detection and remesh of a removal change
+    # only the elements near it, and one patch costs what a few hundred particles do, not the cloud
+    lengths = np.hypot(*(particles.x[edges[:, 1]] - particles.x[edges[:, 0]]).T)
+    longest = np.zeros(len(particles))
+    np.maximum.at(longest, edges.ravel(), np.repeat(lengths, 2))
+    radius = PATCH_RADIUS * np.maximum(longest, parts.scale.h_min)
+    x, keep_local, counts = _one_by_one(parts, particles.x, keep, risky, allowed, neighbours, body, radius)
+    if abs(_meshed_area(parts, x[keep_local], body) - base) > allowed[risky].sum():
+        log.debug(
+            "coarsening at the outline: the patches missed an area change; trying the removals on the whole cloud"
+        )
+        x, keep_local, counts = _one_by_one(parts, particles.x, keep, risky, allowed, neighbours, body, None)
+    log.debug(
+        "coarsening at the outline: %d of %d removals refused (they would change the area), %d with their area given back",
+        counts[0], len(risky), counts[1],
+    )  # fmt: skip
+    kept = particles if x is particles.x else particles.updated(x=x)
+    return kept.without(~keep_local)
+
+
+def _one_by_one(parts, x, keep, risky, allowed, neighbours, body, radius):
+    """``(x, keep, (refused, given back))`` after trying the ``risky`` removals in turn.
+
+    ``radius[r]``: the patch round ``r`` its removal is measured on (``None``:
+    the whole cloud, the exact reference the patches are checked against).
+    """
+    preceding, following = neighbours
+    keep = keep.copy()
+    everywhere = np.ones(len(x), dtype=bool)
     refused = given_back = 0
+    base = None
     for r in risky:
+        around = everywhere if radius is None else ((x - x[r]) ** 2).sum(axis=1) <= radius[r] ** 2
+        if radius is not None or base is None:
+            base = _meshed_area(parts, x[keep & around], body)
         trial = keep.copy()
         trial[r] = False
-        area = _meshed_area(parts, x[trial], body)
+        area = _meshed_area(parts, x[trial & around], body)
         if abs(area - base) <= allowed[r]:
             keep, base = trial, area
             continue
-        moved = _area_given_back(parts, x, trial, (preceding.get(r), r, following.get(r)), base, area, allowed[r], body)
+        outline = (preceding.get(r), r, following.get(r))
+        moved = _area_given_back(parts, x, trial & around, outline, base, area, allowed[r], body)
         if moved is None:
             refused += 1
         else:
             (x, base), keep = moved, trial
             given_back += 1
-    log.debug(
-        "coarsening at the outline: %d of %d removals refused (they would change the area), %d with their area given back",
-        refused, len(risky), given_back,
-    )  # fmt: skip
-    kept = particles if x is particles.x else particles.updated(x=x)
-    return kept.without(~keep)
+    return x, keep, (refused, given_back)
 
 
 def _area_given_back(parts, x, keep, outline, base, area, allowed, body=None):
@@ -224,6 +258,13 @@ def _area_given_back(parts, x, keep, outline, base, area, allowed, body=None):
 
 
 def _meshed_area(parts: Parts, x: np.ndarray, body=None) -> float:
-    """The area of the scene's boundary detection and remesh of the points ``x`` (``body``: the mesh they leave)."""
-    triangles, _ = detected_mesh(parts, x, body)
+    """The area of the scene's boundary detection and remesh of the points ``x`` (``body``: the mesh they leave).
+
+    A remesher that :attr:`~pfemkit.strategies.base.Remesher.covers_the_shape`
+    is not called: the shape's own triangles have the mesh's area.
+    """
+    if getattr(parts.remesh, "covers_the_shape", False) is True:
+        triangles = detected_shape(parts, x, body).triangles
+    else:
+        triangles, _ = detected_mesh(parts, x, body)
     return float(triangle_areas(x, triangles).sum()) if len(triangles) else 0.0

@@ -144,6 +144,10 @@ class Remesher(ABC):
     particles as nodes. It must not modify its arguments.
     """
 
+    #: True when the mesh always covers exactly the shape's own triangles (its diagonals may differ),
+    #: so that a caller who needs only the meshed area may measure the shape instead of remeshing it
+    covers_the_shape: bool = False
+
     @abstractmethod
     def remesh(self, points: np.ndarray, shape: Shape) -> np.ndarray:
         """Return the mesh triangles of ``shape``."""

@@ -71,6 +71,8 @@ class DelaunayRemesher(Remesher):
     boundary), the shape's own triangles are used instead, with a warning.
     """
 
+    covers_the_shape = True  # the Delaunay triangles inside the shape's boundary, or the shape's own
+
     def __init__(self):
         pass
 
