@@ -49,6 +49,12 @@ def test_oscillation_is_reported_not_extrapolated():
     g = grid_convergence([0.1, 0.05, 0.02], [338.0, 303.0, 349.0])
     assert g.behaviour is Behaviour.OSCILLATORY
     assert math.isnan(g.extrapolated) and math.isnan(g.gci_fine)
+    # the oscillation bounds it instead: half the range of the three, over the finest (349)
+    assert g.oscillation == pytest.approx(0.5 * (349.0 - 303.0) / 349.0, rel=1e-14)
+    assert g.as_dict()["oscillation_percent"] == pytest.approx(100.0 * 23.0 / 349.0, rel=1e-14)
+    # only the three finest count: a fourth, coarser value far off does not widen it
+    assert grid_convergence([0.2, 0.1, 0.05, 0.02], [500.0, 338.0, 303.0, 349.0]).oscillation == g.oscillation
+    assert math.isnan(grid_convergence([0.1, 0.05, 0.025], power_law(1.0, 1.0, 2.0, [0.1, 0.05, 0.025])).oscillation)
 
 
 def test_converged_and_too_few():

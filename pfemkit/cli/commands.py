@@ -229,6 +229,8 @@ def _convergence_line(g) -> str:
     """One line of a quantity's grid convergence for the terminal."""
     from ..studies.convergence import Behaviour
 
+    if g.behaviour is Behaviour.OSCILLATORY:
+        return f"oscillatory: within +-{100 * g.oscillation:.2f} % over the three finest (half their range)"
     if g.behaviour is not Behaviour.MONOTONE:
         return g.behaviour.value
     line = f"order {g.order:.2f}, extrapolated {g.extrapolated:.2f}, GCI {100 * g.gci_fine:.2f} %"

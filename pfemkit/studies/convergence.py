@@ -18,7 +18,13 @@ asymptotic range. A sign change of the differences (``s < 0``) is
 oscillatory convergence, differences that grow as the spacing shrinks (the
 bracket ``ln |e32 / e21| + q(p)`` negative, which the absolute value would
 hide) are divergence, and equal values are already converged; none of
-these gives an order, and the result says so instead of extrapolating. A monotone
+these gives an order, and the result says so instead of extrapolating. For
+oscillatory convergence the result bounds the error by the oscillation
+instead: half the range of the three finest values, ``U = (max - min) / 2``,
+relative to the finest (Stern, Wilson, Coleman and Paterson (2001),
+"Comprehensive approach to verification and validation of CFD simulations
+- Part 1", J. Fluids Eng. 123, 793, as in the ITTC's recommended procedure
+7.5-03-01-01). A monotone
 sequence whose observed order lies outside ``PLAUSIBLE_ORDERS`` (0.5 to 4,
 about the formal orders of P1 and P2 elements) is extrapolated but flagged
 (:attr:`GridConvergence.plausible`): such an order says the runs are not
@@ -57,6 +63,7 @@ class GridConvergence:
     gci_fine: float = math.nan  # GCI21, of the finest value
     gci_coarse: float = math.nan  # GCI32 from the next triplet (four or more resolutions)
     asymptotic_ratio: float = math.nan  # GCI32 / (r21^p GCI21): near 1 in the asymptotic range
+    oscillation: float = math.nan  # oscillatory only: (max - min) / 2 of the three finest, over |finest|
 
     @property
     def plausible(self) -> bool:
@@ -76,6 +83,7 @@ class GridConvergence:
             "gci_fine_percent": clean(100.0 * self.gci_fine),
             "gci_coarse_percent": clean(100.0 * self.gci_coarse),
             "asymptotic_ratio": clean(self.asymptotic_ratio),
+            "oscillation_percent": clean(100.0 * self.oscillation),
             "order_plausible": self.plausible,
         }
 
@@ -127,7 +135,8 @@ def grid_convergence(spacings, values) -> GridConvergence:
     if not math.isfinite(p) or p == 0.0:
         return GridConvergence(Behaviour.CONVERGED, h, f)
     if s < 0:
-        return GridConvergence(Behaviour.OSCILLATORY, h, f, order=abs(p))
+        bound = 0.5 * (max(f[:3]) - min(f[:3])) / abs(f[0]) if f[0] != 0.0 else math.inf
+        return GridConvergence(Behaviour.OSCILLATORY, h, f, order=abs(p), oscillation=bound)
     if p < 0:
         return GridConvergence(Behaviour.DIVERGENT, h, f, order=p)
     coarse, ratio = math.nan, math.nan
