@@ -283,3 +283,31 @@ def test_compare_set_applies_to_every_scene(tmp_path):
         [os.path.join(EXAMPLES, n) for n in names], str(tmp_path), overrides=["time.steps=2", "time.t_end=0.02"]
     )
     assert [len(r.history) for r in records] == [2, 2] and [r.summary["steps_requested"] for r in records] == [2, 2]
+
+
+def test_an_interrupted_study_member_goes_on_from_its_checkpoint(tmp_path):
+    """A member whose run stopped short (here: 6 of its 12 steps, the same step length) is resumed by the
+    study, not started again, and ends as the uninterrupted member does; a finished one is reused."""
+    from pfemkit.io.history import History
+    from pfemkit.studies.work_precision import run_member
+
+    source = pfemkit.load_scene(
+        os.path.join(os.path.dirname(__file__), "data", "small_cut.toml"), ["time.steps=12", "time.t_end=0.12"]
+    ).source
+    whole = run_member(source, str(tmp_path / "whole"))
+    assert whole["converged"] and not whole["resumed"] and not whole["reused"]
+    short = pfemkit.load_scene(source, ["time.steps=6", "time.t_end=0.06"])
+    pfemkit.simulate(short, tmp_path / "member")
+    resumed = run_member(source, str(tmp_path / "member"))
+    assert resumed["converged"] and resumed["resumed"] and not resumed["reused"]
+    a, b = (History.read_csv(str(tmp_path / d / "history.csv")) for d in ("whole", "member"))
+    assert len(b) == 12
+    for column in ("tool_force_x", "tool_force_y", "volume", "n_particles", "newton_iterations"):
+        np.testing.assert_array_equal(a[column], b[column])
+    assert resumed["cutting_force"] == whole["cutting_force"]
+    again = run_member(source, str(tmp_path / "member"))
+    assert again["reused"] and not again["resumed"]
+    # another scene in the same directory is not resumed: it starts again
+    other = pfemkit.load_scene(source, ["material.yield_stress=500.0"]).source
+    fresh = run_member(other, str(tmp_path / "member"))
+    assert fresh["converged"] and not fresh["resumed"] and not fresh["reused"]

@@ -57,7 +57,9 @@ def _parser():
     stu.add_argument("scene", help="scene file (TOML)")
     stu.add_argument("--vary", required=True, metavar="KEY=V1,V2,...", help="e.g. domain.spacing=0.15,0.12,0.1,0.08")
     stu.add_argument("--variants", default="pfem,apfem", help="comma-separated: pfem, apfem, adaptive (size-field)")
-    stu.add_argument("--out", required=True, help="output directory (runs are cached there by scene hash)")
+    stu.add_argument(
+        "--out", required=True, help="output directory (runs are cached there by scene hash; interrupted ones resume)"
+    )
     stu.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler")
     stu.add_argument("--workers", type=int, default=None, help="LocalCluster workers (default: one per core)")
     stu.add_argument("--rerun", action="store_true", help="run every member again even if a finished run matches")

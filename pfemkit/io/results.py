@@ -35,6 +35,25 @@ def finished_run(directory: str, scene_hash: str) -> bool:
         return False
 
 
+def resumable_run(directory: str, scene) -> bool:
+    """Whether ``directory`` holds an unfinished run of ``scene`` that its checkpoint can continue.
+
+    The checkpoint must be sound and written for what a resumed run must
+    share with ``scene`` (:func:`~pfemkit.io.records.resume_hash`: all but
+    ``[solver]`` and ``[output]``, and the step count where more steps of the
+    same length extend the run).
+    """
+    from .checkpoint import load_checkpoint
+    from .inputs import InputError
+    from .records import resume_hash
+
+    try:
+        saved = load_checkpoint(directory, steps=scene.time.steps)
+    except InputError:
+        return False
+    return saved.scene_hash == resume_hash(scene)
+
+
 @dataclass(frozen=True)
 class Frame:
     """One output step: the mesh and its fields."""

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..io.results import RunRecord, finished_run
+from ..io.results import RunRecord, finished_run, resumable_run
 from .defects import poor_element_share, roughness
 
 log = logging.getLogger(__name__)
@@ -228,7 +228,10 @@ def run_scenes(scenes, out, *, rerun=False, progress_factory=None, overrides=())
             records.append(RunRecord.read(target))
             continue
         progress = progress_factory(scene.name) if progress_factory else None
-        simulate(scene, target, overwrite=True, progress=progress)
+        resume = not rerun and resumable_run(target, scene)  # an interrupted comparison goes on where it stopped
+        if resume:
+            log.info("resuming the run of %s in %s from its checkpoint", scene.name, target)
+        simulate(scene, target, overwrite=True, progress=progress, resume=resume)
         records.append(RunRecord.read(target))
     return records
 

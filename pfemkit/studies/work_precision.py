@@ -103,19 +103,21 @@ def run_member(source, directory, rerun=False):
     Executed on a Dask worker: it only takes and returns plain data.
     """
     from ..io.records import scene_hash
-    from ..io.results import RunRecord, finished_run
+    from ..io.results import RunRecord, finished_run, resumable_run
     from ..loop import simulate
     from ..scene import load_scene
     from .compare import steady_window
 
-    row = {"directory": directory, "converged": False, "message": "", "reused": False}
+    row = {"directory": directory, "converged": False, "message": "", "reused": False, "resumed": False}
     try:
         scene = load_scene(source)
         row["scene_hash"] = scene_hash(scene)
         if not rerun and finished_run(directory, row["scene_hash"]):
             row["reused"] = True
         else:
-            simulate(scene, directory, overwrite=True)
+            # a member interrupted with the study (Ctrl-C, a lost worker) goes on from its checkpoint
+            row["resumed"] = not rerun and resumable_run(directory, scene)
+            simulate(scene, directory, overwrite=True, resume=row["resumed"])
         run = RunRecord.read(directory)
         h = run.history
         window = steady_window(h)
@@ -211,7 +213,7 @@ def write_study(rows, ref, out, key, grids=None):
     import csv
 
     cols = ["variant", key, "n_particles", "n_particles_final", "wall_time", "cutting_force", "thrust_force",
-            "chip_thickness", "shear_angle", "cut_depth", "specific_cutting_force", "steady", "steady_change_percent", "force_error", "sigma_error", "converged", "reused", "message",
+            "chip_thickness", "shear_angle", "cut_depth", "specific_cutting_force", "steady", "steady_change_percent", "force_error", "sigma_error", "converged", "reused", "resumed", "message",
             "directory"]  # fmt: skip
     import io
 
