@@ -21,7 +21,7 @@ _PHASES = {
     "linear_solve": "sparse factorisations and solves (part of solve)",
     "contact": "contact forces and their tangents (part of solve)",
     "transfer": "moving the particles and carrying the state to them",
-    "refine": "A-PFEM insertion",
+    "refine": "A-PFEM insertion, and the coarsening at the step's start with its guard",
     "output": "VTK output of the step",
 }
 

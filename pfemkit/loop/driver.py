@@ -92,7 +92,9 @@ def simulate(scene, out=None, *, overwrite: bool = False, resume: bool = False, 
             # the previous step's mesh at the particles' positions: the area this step starts from
             area_before = float(triangle_areas(particles.x, state.triangles).sum())
             body = (particles.x, state.triangles)  # what a detector with keep_body keeps
+            coarsening = clock.perf_counter()
             particles, n_removed = coarsen(parts, particles, state.triangles)
+            coarsened = clock.perf_counter() - coarsening  # the refiner's time too: its guard remeshes patches
             try:
                 mesh = build_mesh(parts, particles, body)  # 1-3
                 if mesh.points is not None:  # the bad-element rule moved material onto the tool
@@ -114,7 +116,7 @@ def simulate(scene, out=None, *, overwrite: bool = False, resume: bool = False, 
             t_output = run.write_frame(
                 step, t1, state, outcome, refinement.n_inserted, last=scene.time.finished(step, t1)
             )  # 8
-            times = {**mesh.times, **outcome.times, "refine": refinement.seconds, "output": t_output}
+            times = {**mesh.times, **outcome.times, "refine": refinement.seconds + coarsened, "output": t_output}
             row = history_row(
                 scene, step, t1, float(f"{t1 - t0:.12g}"), refined, mesh, outcome, cutbacks, quality,
                 refinement.n_inserted, refinement.n_relocated, times, holes=holes, area_before=area_before,
