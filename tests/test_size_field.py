@@ -409,10 +409,25 @@ def test_coarsen_beyond_removes_what_was_inserted_beyond_the_field_s_reach():
     assert sorted(set(p.ids) - set(only_beyond.coarsen(p, view).ids)) == [n0]
 
 
+def _meshed_with(parts, p0, extra, reference_area):
+    """``(cloud, n0, triangles)``: the initial cloud with the particles ``extra`` appended (the first
+    particle's state, at rest), and its mesh by the scene's own detection; every appended particle is meshed."""
+    from pfemkit.loop.mesh_step import build_mesh
+
+    k = len(extra)
+    p = p0.appended(
+        X0=extra, x=extra, v=np.zeros_like(extra), state=np.tile(p0.state[0], (k, 1)), pressure=np.zeros(k),
+        reference_area=np.full(k, reference_area),
+    )  # fmt: skip
+    n0 = len(p0.x)
+    triangles = build_mesh(parts, p).triangles
+    assert set(range(n0, n0 + k)) <= set(np.unique(triangles).tolist())
+    return p, n0, triangles
+
+
 def test_the_loop_gives_back_the_area_of_a_removal_from_the_outline():
     """The loop's guard on a refiner's removals: a bump taken off the outline has its area given back by its neighbours."""
     import pfemkit
-    from pfemkit.loop.mesh_step import build_mesh
     from pfemkit.loop.parts import Parts
     from pfemkit.loop.refine_step import OPEN_TOLERANCE, _meshed_area, coarsen
 
@@ -426,13 +441,7 @@ def test_the_loop_gives_back_the_area_of_a_removal_from_the_outline():
     inside = p0.x[[a, b]].mean(axis=0) - [0.0, 4.5 * h]  # deep in the body
     extra = np.array([mid + [0.0, 0.3 * h], mid - [0.0, 0.0], inside + [0.3 * h, 0.1 * h]])
     extra[1, 0] += 5 * h  # the flat one on the same top row, five spacings along
-    p = p0.appended(
-        X0=extra, x=extra, v=np.zeros_like(extra), state=np.tile(p0.state[0], (3, 1)), pressure=np.zeros(3),
-        reference_area=np.full(3, p0.reference_area[a]),
-    )  # fmt: skip
-    n0 = len(p0.x)
-    triangles = build_mesh(parts, p).triangles
-    assert {n0, n0 + 1, n0 + 2} <= set(np.unique(triangles).tolist())
+    p, n0, triangles = _meshed_with(parts, p0, extra, p0.reference_area[a])
 
     class RemovesTheInserted(SizeFieldInsertion):
         def coarsen(self, particles, mesh):
@@ -457,7 +466,6 @@ def test_the_loop_refuses_a_removal_from_a_flat_outline_whose_remesh_drops_an_el
     element under it goes. Moving the two neighbours up would give the area back as two bumps round a notch
     (the bumpy machined surface of docs/convergence.md); the removal is refused instead."""
     import pfemkit
-    from pfemkit.loop.mesh_step import build_mesh
     from pfemkit.loop.parts import Parts
     from pfemkit.loop.refine_step import OPEN_TOLERANCE, _meshed_area, coarsen
 
@@ -469,13 +477,7 @@ def test_the_loop_refuses_a_removal_from_a_flat_outline_whose_remesh_drops_an_el
     a = row[20]
     h = p0.x[row[21], 0] - p0.x[a, 0]
     extra = np.array([[p0.x[a, 0] + 1.4 * h * k, p0.x[a, 1] + 0.7 * h] for k in range(5)])
-    p = p0.appended(
-        X0=extra, x=extra, v=np.zeros_like(extra), state=np.tile(p0.state[0], (5, 1)), pressure=np.zeros(5),
-        reference_area=np.full(5, p0.reference_area[a]),
-    )  # fmt: skip
-    n0 = len(p0.x)
-    triangles = build_mesh(parts, p).triangles
-    assert set(range(n0, n0 + 5)) <= set(np.unique(triangles).tolist())
+    p, n0, triangles = _meshed_with(parts, p0, extra, p0.reference_area[a])
     without = np.ones(len(p.x), dtype=bool)
     without[n0 + 2] = False
     loss = _meshed_area(parts, p.x) - _meshed_area(parts, p.x[without])
@@ -497,7 +499,6 @@ def test_the_loop_measures_each_removal_on_a_patch_as_on_the_whole_cloud(monkeyp
     the same places (to round-off), as measured on the whole cloud; the meshed area is kept."""
     import pfemkit
     from pfemkit.loop import refine_step
-    from pfemkit.loop.mesh_step import build_mesh
     from pfemkit.loop.parts import Parts
 
     scene = pfemkit.load_scene("examples/cutting_adaptive_alpha1.toml", ["time.steps=2", "time.t_end=0.02"])
@@ -508,13 +509,7 @@ def test_the_loop_measures_each_removal_on_a_patch_as_on_the_whole_cloud(monkeyp
     h = row[1] - row[0]
     rng = np.random.default_rng(7)
     extra = np.column_stack([rng.uniform(row[5], row[-5], 60), top + rng.uniform(-0.6, 0.5, 60) * h])
-    p = p0.appended(
-        X0=extra, x=extra, v=np.zeros_like(extra), state=np.tile(p0.state[0], (60, 1)), pressure=np.zeros(60),
-        reference_area=np.full(60, p0.reference_area[0] / 4),
-    )  # fmt: skip
-    n0 = len(p0.x)
-    triangles = build_mesh(parts, p).triangles
-    assert set(range(n0, n0 + 60)) <= set(np.unique(triangles).tolist())
+    p, n0, triangles = _meshed_with(parts, p0, extra, p0.reference_area[0] / 4)
 
     class RemovesTheInserted(SizeFieldInsertion):
         def coarsen(self, particles, mesh):
