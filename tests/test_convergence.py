@@ -52,6 +52,7 @@ def test_oscillation_is_reported_not_extrapolated():
     # the oscillation bounds it instead: half the range of the three, over the finest (349)
     assert g.oscillation == pytest.approx(0.5 * (349.0 - 303.0) / 349.0, rel=1e-14)
     assert g.as_dict()["oscillation_percent"] == pytest.approx(100.0 * 23.0 / 349.0, rel=1e-14)
+    assert g.describe() == "oscillatory: within +-6.59 % over the three finest (half their range)"
     # only the three finest count: a fourth, coarser value far off does not widen it
     assert grid_convergence([0.2, 0.1, 0.05, 0.02], [500.0, 338.0, 303.0, 349.0]).oscillation == g.oscillation
     assert math.isnan(grid_convergence([0.1, 0.05, 0.025], power_law(1.0, 1.0, 2.0, [0.1, 0.05, 0.025])).oscillation)
@@ -113,6 +114,7 @@ def test_an_order_far_from_the_method_s_is_flagged():
     g = grid_convergence([0.1, 0.0707, 0.05], [29.408, 27.586, 25.788])
     assert g.behaviour is Behaviour.MONOTONE and g.order < 0.5 and not g.plausible
     assert g.as_dict()["order_plausible"] is False
+    assert g.describe().endswith("(order outside 0.5-4: not in the asymptotic range)")
     assert grid_convergence([0.1, 0.05, 0.025], power_law(1.0, 1.0, 2.0, [0.1, 0.05, 0.025])).plausible
 
 

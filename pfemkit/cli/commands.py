@@ -215,7 +215,7 @@ def _study(args):
     for variant, grids in (result.convergence or {}).items():
         for quantity, label in (("cutting_force", "Fc"), ("specific_cutting_force", "Fc / cut depth")):
             if quantity in grids:
-                print(f"{variant:>6} {label} over {key}: {_convergence_line(grids[quantity])}")
+                print(f"{variant:>6} {label} over {key}: {grids[quantity].describe()}")
     if ref is not None:
         print(f"force reference: {ref['force_reference']} ({ref['variant']}), Fc = {ref['cutting_force']:.2f} N/mm")
     print(
@@ -223,18 +223,6 @@ def _study(args):
         + (f"; {len(failed)} runs failed" if failed else "")
     )
     return 3 if failed else 0  # a member that did not finish is not a result
-
-
-def _convergence_line(g) -> str:
-    """One line of a quantity's grid convergence for the terminal."""
-    from ..studies.convergence import Behaviour
-
-    if g.behaviour is Behaviour.OSCILLATORY:
-        return f"oscillatory: within +-{100 * g.oscillation:.2f} % over the three finest (half their range)"
-    if g.behaviour is not Behaviour.MONOTONE:
-        return g.behaviour.value
-    line = f"order {g.order:.2f}, extrapolated {g.extrapolated:.2f}, GCI {100 * g.gci_fine:.2f} %"
-    return line if g.plausible else line + " (order outside 0.5-4: not in the asymptotic range)"
 
 
 def _bench(args):

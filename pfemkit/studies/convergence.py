@@ -71,6 +71,16 @@ class GridConvergence:
         low, high = PLAUSIBLE_ORDERS
         return self.behaviour is Behaviour.MONOTONE and low <= self.order <= high
 
+    def describe(self) -> str:
+        """One line for the terminal: the order, the extrapolation and the index, or why there are none."""
+        if self.behaviour is Behaviour.OSCILLATORY:
+            return f"oscillatory: within +-{100 * self.oscillation:.2f} % over the three finest (half their range)"
+        if self.behaviour is not Behaviour.MONOTONE:
+            return self.behaviour.value
+        line = f"order {self.order:.2f}, extrapolated {self.extrapolated:.2f}, GCI {100 * self.gci_fine:.2f} %"
+        low, high = PLAUSIBLE_ORDERS
+        return line if self.plausible else line + f" (order outside {low:g}-{high:g}: not in the asymptotic range)"
+
     def as_dict(self) -> dict:
         """Plain data (``None`` for what is undefined) for JSON."""
         clean = lambda v: None if isinstance(v, float) and not math.isfinite(v) else v  # noqa: E731
