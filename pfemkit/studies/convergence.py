@@ -29,13 +29,20 @@ sequence whose observed order lies outside ``PLAUSIBLE_ORDERS`` (0.5 to 4,
 about the formal orders of P1 and P2 elements) is extrapolated but flagged
 (:attr:`GridConvergence.plausible`): such an order says the runs are not
 yet in the asymptotic range, and its extrapolation can be far off.
+
+With four or more resolutions the result also carries the least-squares
+uncertainty of :mod:`pfemkit.studies.uncertainty` (Eça and Hoekstra 2014),
+which uses every resolution and counts their scatter, whatever the finest
+triplet does.
 """
 
 from __future__ import annotations
 
 import enum
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+
+from .uncertainty import LeastSquaresUncertainty, least_squares_uncertainty
 
 SAFETY_FACTOR = 1.25  # Roache's Fs for a three-grid study
 PLAUSIBLE_ORDERS = (0.5, 4.0)  # an observed order outside this says the runs are not in the asymptotic range
@@ -64,6 +71,7 @@ class GridConvergence:
     gci_coarse: float = math.nan  # GCI32 from the next triplet (four or more resolutions)
     asymptotic_ratio: float = math.nan  # GCI32 / (r21^p GCI21): near 1 in the asymptotic range
     oscillation: float = math.nan  # oscillatory only: (max - min) / 2 of the three finest, over |finest|
+    least_squares: LeastSquaresUncertainty | None = None  # four or more resolutions
 
     @property
     def plausible(self) -> bool:
@@ -72,7 +80,11 @@ class GridConvergence:
         return self.behaviour is Behaviour.MONOTONE and low <= self.order <= high
 
     def describe(self) -> str:
-        """One line for the terminal: the order, the extrapolation and the index, or why there are none."""
+        """One line for the terminal: the order, the extrapolation and the index, or why there are none; then the least-squares uncertainty."""
+        line = self._describe_triplet()
+        return line if self.least_squares is None else f"{line}; {self.least_squares.describe()}"
+
+    def _describe_triplet(self) -> str:
         if self.behaviour is Behaviour.OSCILLATORY:
             return f"oscillatory: within +-{100 * self.oscillation:.2f} % over the three finest (half their range)"
         if self.behaviour is not Behaviour.MONOTONE:
@@ -95,6 +107,7 @@ class GridConvergence:
             "asymptotic_ratio": clean(self.asymptotic_ratio),
             "oscillation_percent": clean(100.0 * self.oscillation),
             "order_plausible": self.plausible,
+            "least_squares": None if self.least_squares is None else self.least_squares.as_dict(),
         }
 
 
@@ -133,12 +146,20 @@ def _triplet(h, f):
 
 
 def grid_convergence(spacings, values) -> GridConvergence:
-    """Observed order, extrapolated value and GCI of ``values`` at ``spacings`` (any order, at least three)."""
+    """Observed order, extrapolated value and GCI of ``values`` at ``spacings`` (any order, at least three).
+
+    With four or more, :attr:`GridConvergence.least_squares` holds the least-squares uncertainty too.
+    """
     pairs = sorted(zip(spacings, values))
     h = tuple(float(a) for a, _ in pairs)
     f = tuple(float(b) for _, b in pairs)
     if len(set(h)) != len(h):
         raise ValueError(f"spacings must differ, got {sorted(spacings)}")
+    result = _finest_triplet(h, f)
+    return replace(result, least_squares=least_squares_uncertainty(h, f)) if len(h) >= 4 else result
+
+
+def _finest_triplet(h, f) -> GridConvergence:
     if len(h) < 3:
         return GridConvergence(Behaviour.TOO_FEW, h, f)
     p, s, extrapolated, gci = _triplet(h[:3], f[:3])
