@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .mesh.clipping import area_inside_convex
 from .mesh.quality import barycentric
-from .mesh.topology import polygon_area
 
 
 @dataclass(frozen=True)
@@ -251,29 +251,8 @@ class RigidTool:
         return self._size
 
     def area_inside(self, points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
-        """The area of each triangle that lies inside the tool ``(M,)``: the triangle clipped by the outline.
-
-        Sutherland-Hodgman: the tool is convex, so clipping by the half-plane
-        of each of its faces in turn leaves the intersection.
-        """
-        out = np.zeros(len(triangles))
-        for i, tri in enumerate(np.asarray(triangles, dtype=np.int64)):
-            poly = [np.asarray(points[j], dtype=float) for j in tri]
-            for a, n in zip(self._a, self._normal):
-                clipped = []
-                for k, p in enumerate(poly):
-                    q = poly[(k + 1) % len(poly)]
-                    sp, sq = float((p - a) @ n), float((q - a) @ n)  # < 0: inside this face's half-plane
-                    if sp <= 0.0:
-                        clipped.append(p)
-                    if (sp < 0.0) != (sq < 0.0) and sp != sq:
-                        clipped.append(p + (q - p) * (sp / (sp - sq)))
-                poly = clipped
-                if len(poly) < 3:
-                    break
-            if len(poly) >= 3:
-                out[i] = abs(polygon_area(np.array(poly)))
-        return out
+        """The area of each triangle that lies inside the tool ``(M,)``: the triangle clipped by the outline."""
+        return area_inside_convex(points, triangles, self._a, self._normal)
 
     def intruded_elements(self, points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
         """Mask of the triangles that a vertex of the tool's outline lies strictly inside.

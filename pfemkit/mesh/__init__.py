@@ -1,1 +1,1 @@
-"""Triangle meshes over the particle cloud: topology (edges, loops, areas), quality, generation."""
+"""Triangle meshes over the particle cloud: topology (edges, loops, areas), quality, generation, clipping."""
