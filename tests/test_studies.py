@@ -311,3 +311,34 @@ def test_an_interrupted_study_member_goes_on_from_its_checkpoint(tmp_path):
     other = pfemkit.load_scene(source, ["material.yield_stress=500.0"]).source
     fresh = run_member(other, str(tmp_path / "member"))
     assert fresh["converged"] and not fresh["resumed"] and not fresh["reused"]
+
+
+def test_the_path_spread_paths_leave_the_cloud_s_rows_and_the_physics_alone():
+    """path_spread.py's `cloud` path is the same grid half a column to the left; `tight` and `tool` as documented."""
+    import sys
+
+    sys.path.insert(0, EXAMPLES)
+    import path_spread
+
+    path = os.path.join(EXAMPLES, "cutting_adaptive_steady_alpha1.toml")
+    scene = pfemkit.load_scene(path)
+    shifted = pfemkit.load_scene(path, path_spread.path_overrides(scene, "cloud"))
+    p, q = scene.domain.points, shifted.domain.points
+    columns = int(round(10.0 / 0.0887))
+    assert len(p) == len(q)
+    order_p, order_q = np.lexsort((p[:, 0], p[:, 1])), np.lexsort((q[:, 0], q[:, 1]))
+    np.testing.assert_allclose(q[order_q, 1], p[order_p, 1], atol=1e-12)  # the rows stay
+    np.testing.assert_allclose(q[order_q, 0], p[order_p, 0] - 0.5 * 10.0 / columns, atol=1e-12)
+    tight = pfemkit.load_scene(path, path_spread.path_overrides(scene, "tight"))
+    assert tight.solver.residual_tolerance == pytest.approx(0.01 * scene.solver.residual_tolerance, rel=1e-12)
+    assert tight.solver.increment_tolerance == pytest.approx(0.01 * scene.solver.increment_tolerance, rel=1e-12)
+    tool = pfemkit.load_scene(path, path_spread.path_overrides(scene, "tool"))
+    assert tool.source["tool"]["edge_x"] - scene.source["tool"]["edge_x"] == pytest.approx(1e-7, rel=1e-6)
+    unstructured = pfemkit.load_scene(os.path.join(EXAMPLES, "cook_membrane.toml"))
+    with pytest.raises(ValueError, match="grid"):
+        path_spread.path_overrides(unstructured, "cloud")
+    with pytest.raises(SystemExit):
+        path_spread.main([path, "--paths", "as-is,sideways"])
+    rows = [{"converged": True, "cutting_force": f} for f in (396.0, 394.0, 392.0)]
+    mean, std, half = path_spread.spread(rows)["cutting_force"]
+    assert (mean, std, half) == pytest.approx((394.0, 2.0, 100.0 * 2.0 / 394.0), rel=1e-12)
