@@ -108,10 +108,14 @@ def main(argv=None):
     with ProcessPoolExecutor(args.workers) as pool:
         rows = list(pool.map(run_path, cases))
     for r in rows:
-        figures = "  ".join(f"{name} {r[name]:.4g}" for name in FIGURES if name in r)
+        figures = "  ".join(f"{name} {r[name]:.6g}" for name in FIGURES if name in r)
         print(f"{r['path']:>6}: {figures}  {r.get('message', '')}")
+    finished = sum(bool(r.get("converged")) for r in rows)
     for name, (mean, std, half) in spread(rows).items():
-        print(f"{name}: mean {mean:.5g}, standard deviation {std:.3g}, half range {half:.2f} % of the mean")
+        if finished < 2:
+            print(f"{name}: {mean:.6g} (one path finished: no spread)")
+        else:
+            print(f"{name}: mean {mean:.6g}, standard deviation {std:.3g}, half range {half:.2f} % of the mean")
     with open(os.path.join(args.out, "path_spread.json"), "w") as f:
         json.dump({"rows": rows, "spread": spread(rows)}, f, indent=1, default=str)
 
