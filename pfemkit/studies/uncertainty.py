@@ -108,11 +108,10 @@ def _linear_fit(h, phi, w, columns, order=math.nan):
     return _Fit(float(coefficients[0]), fitted, sigma, order)
 
 
-def _power_fit(h, phi, w):
-    """The h^p fit: for each p the fit is linear, so p minimises the weighted residual over ORDER_RANGE."""
+def _power_fit(scale, phi, w):
+    """The h^p fit on the normalised spacing ``scale``: for each p the fit is linear, so p minimises the residual."""
     from scipy.optimize import minimize_scalar
 
-    scale = h / h.max()  # h^p of the normalised spacing keeps the columns of order one at large p
     residual = lambda p: float(np.sum(w * (phi - _linear_fit(scale, phi, w, [scale**p]).fitted) ** 2))  # noqa: E731
     grid = np.linspace(*ORDER_RANGE, 200)
     best = int(np.argmin([residual(p) for p in grid]))
@@ -131,8 +130,8 @@ def least_squares_uncertainty(spacings, values) -> LeastSquaresUncertainty:
     if not np.all(np.isfinite(phi)):
         raise ValueError(f"values must be finite, got {phi.tolist()}")
     weightings = (np.ones_like(h), (1.0 / h) / np.sum(1.0 / h))
-    scale = h / h.max()
-    power = min((_power_fit(h, phi, w) for w in weightings), key=lambda f: f.sigma)
+    scale = h / h.max()  # h^p of the normalised spacing keeps the columns of order one at large p
+    power = min((_power_fit(scale, phi, w) for w in weightings), key=lambda f: f.sigma)
     p = power.order
     low, high = TRUSTED_ORDERS
     if low <= p <= high:
